@@ -1,0 +1,22 @@
+"""accuracy: the numerical accuracy of scanline normal interpolation.
+
+Shade a polygon scanline by Gouraud, Phong, direct slerp, De Moivre (Hast, Barrera &
+Bengtsson, WSCG 2003) and the later recurrences, in four formats and two arithmetics,
+and measure each against mpmath ground truth.
+
+    I = accuracy.shade("demoivre", na, nb, light, k=256, dtype="float32", backend="jax")
+    T = accuracy.truth.shade("demoivre", na, nb, light, k=256, dtype="float32")
+    err = accuracy.metrics.ulps(I, T, dtype="float32")
+"""
+
+from . import metrics, truth
+from .backends import BACKENDS
+from .dtypes import DTYPES, FORMATS
+from .methods import FALLBACKS, METHODS
+from .setup import SETUPS
+from .shading import Terms, shade, shade_terms
+
+__version__ = "0.1.0"
+
+__all__ = ["shade", "shade_terms", "Terms", "truth", "metrics", "METHODS", "FALLBACKS",
+           "SETUPS", "DTYPES", "FORMATS", "BACKENDS"]

@@ -1,0 +1,137 @@
+"""Checking and preparing the vectors of a batch of scanlines.
+
+Every check raises ``ValueError`` naming the argument and, in a batch, the first
+offending scanline (its index in the broadcast batch shape). Inputs are rounded to the
+studied format first, and checked again there: a finite float64 component can overflow
+float16, and a tiny vector can round to zero.
+"""
+
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dtypes import Format
+
+
+def where_in_batch(flat_index: int, batch_shape: tuple) -> str:
+    """'scanline 4' or 'scanline (1, 3)': the position of a flat index in the batch."""
+    if not batch_shape:
+        return "the scanline"
+    idx = np.unravel_index(int(flat_index), batch_shape)
+    return f"scanline {int(idx[0])}" if len(idx) == 1 else f"scanline {tuple(int(i) for i in idx)}"
+
+
+def check_k(k):
+    """k >= 1, an integer (or an integer array of them, one per scanline)."""
+    if isinstance(k, (bool, np.bool_)):
+        raise ValueError(f"k: must be an integer >= 1, got {k!r}")
+    if isinstance(k, numbers.Integral):
+        if k < 1:
+            raise ValueError(f"k: must be an integer >= 1, got {k}")
+        return int(k)
+    arr = np.asarray(k)
+    if arr.ndim == 0 or not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"k: must be an integer >= 1 (or an integer array), got {k!r}")
+    if arr.size == 0:
+        raise ValueError("k: empty array")
+    if (arr < 1).any():
+        flat = int(np.flatnonzero(arr.reshape(-1) < 1)[0])
+        raise ValueError(f"k: must be >= 1; {where_in_batch(flat, arr.shape)} has k = {arr.reshape(-1)[flat]}")
+    return arr.astype(np.int64)
+
+
+def as_vectors(name: str, value) -> np.ndarray:
+    """A float64 array of shape (..., 3), checked for finiteness."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: not an array of numbers ({exc})") from None
+    if arr.ndim == 0 or arr.shape[-1] != 3:
+        raise ValueError(f"{name}: must have shape (..., 3), got {arr.shape}")
+    _check_finite(name, arr, arr.shape[:-1], "")
+    return arr
+
+
+def _check_finite(name, arr, batch_shape, where):
+    bad = ~np.isfinite(np.asarray(arr, np.float64)).all(axis=-1)
+    if bad.any():
+        flat = int(np.flatnonzero(bad.reshape(-1))[0])
+        raise ValueError(
+            f"{name}: NaN or infinite component at {where_in_batch(flat, batch_shape)}{where}")
+
+
+def round_to(name: str, arr: np.ndarray, fmt: Format) -> np.ndarray:
+    """``arr`` rounded to the format, checked: still finite, not the zero vector."""
+    rounded = arr.astype(fmt.np_dtype)
+    batch = arr.shape[:-1]
+    _check_finite(name, rounded, batch, f" after rounding to {fmt.name} (overflow)")
+    zero = (np.asarray(rounded, np.float64) == 0).all(axis=-1)
+    if zero.any():
+        flat = int(np.flatnonzero(zero.reshape(-1))[0])
+        extra = "" if (arr.reshape(-1, 3)[flat] == 0).all() else f" after rounding to {fmt.name}"
+        raise ValueError(f"{name}: zero-length vector at {where_in_batch(flat, batch)}{extra}")
+    return rounded
+
+
+def scale_pow2(arr: np.ndarray, fmt: Format) -> np.ndarray:
+    """Scale each vector by a power of two so its largest component lies in [0.5, 1).
+
+    Exact (a power-of-two scaling changes no significand), and it keeps the sum of
+    squares of a normalization from overflowing or underflowing in the format.
+    """
+    wide = np.asarray(arr, np.float64)
+    _, e = np.frexp(np.abs(wide).max(axis=-1, keepdims=True))
+    return np.ldexp(wide, -e).astype(fmt.np_dtype)
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Rounded inputs broadcast to one batch shape and flattened to (S, 3)."""
+    shape: tuple          # batch shape
+    na: np.ndarray
+    nb: np.ndarray
+    light: np.ndarray
+    view: np.ndarray | None
+    k: int | np.ndarray   # an int, or an int64 array of shape (S,)
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape, dtype=np.int64))
+
+    @property
+    def steps(self) -> int:
+        return int(self.k) if np.ndim(self.k) == 0 else int(self.k.max())
+
+
+def prepare(na, nb, light, k, view, fmt: Format) -> Batch:
+    """Check every argument, broadcast, round to the format and flatten."""
+    k = check_k(k)
+    vecs = {"na": na, "nb": nb, "light": light}
+    if view is not None:
+        vecs["view"] = view
+    arrs = {name: as_vectors(name, v) for name, v in vecs.items()}
+    shapes = [a.shape[:-1] for a in arrs.values()] + ([k.shape] if np.ndim(k) else [])
+    try:
+        batch = np.broadcast_shapes(*shapes)
+    except ValueError:
+        desc = ", ".join(f"{n}{a.shape}" for n, a in arrs.items())
+        raise ValueError(f"na, nb, light, view, k: shapes do not broadcast: {desc}"
+                         + (f", k{k.shape}" if np.ndim(k) else "")) from None
+    flat = {}
+    for name, a in arrs.items():
+        full = np.broadcast_to(a, batch + (3,))
+        flat[name] = round_to(name, full, fmt).reshape(-1, 3)
+    if np.ndim(k):
+        k = np.broadcast_to(k, batch).reshape(-1)
+    if view is not None:
+        v = flat["view"].astype(np.float64)
+        l = flat["light"].astype(np.float64)
+        opposite = (np.cross(v, l) == 0).all(axis=-1) & ((v * l).sum(-1) < 0)
+        if opposite.any():
+            i = int(np.flatnonzero(opposite)[0])
+            raise ValueError(f"view: opposite to light at {where_in_batch(i, batch)}; "
+                             "the Blinn half vector is undefined")
+    return Batch(batch, flat["na"], flat["nb"], flat["light"], flat.get("view"), k)

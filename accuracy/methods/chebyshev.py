@@ -1,0 +1,24 @@
+"""Chebyshev (second-order) recurrence: one multiply and one subtract a pixel.
+
+    I(0) = Ia,  I(1) = Ia cos(phi) + It sin(phi),  I(n+1) = 2 cos(phi) I(n) - I(n-1)
+
+Source: Barrera, Hast & Bengtsson, "Faster shading by equal angle interpolation of
+vectors", IEEE TVCG 10(2), 2004. Unstable for small phi: an error in 2 cos(phi) shifts
+the frequency by about u cot(phi) (Gentleman, Computer Journal 12(2), 1969).
+"""
+
+from ._common import assemble
+
+
+def chebyshev(wa, wt, cos_phi, sin_phi, steps, *, bk, fmt):
+    xp = bk.xp
+    i1 = wa * cos_phi + wt * sin_phi
+    two_c = 2.0 * cos_phi
+
+    def step(pair):
+        prev, cur = pair
+        nxt = two_c * cur - prev
+        return (cur, nxt), nxt
+
+    rest = bk.recur(step, (wa, i1), steps - 1)
+    return assemble([wa, i1], rest, xp)

@@ -1,0 +1,27 @@
+"""Reinsch's modification of the second-order recurrence: carry the difference.
+
+    lambda = -4 sin^2(phi/2),  d(1) = I(1) - I(0) = Ia lambda/2 + It sin(phi)
+    d(n+1) = d(n) + lambda I(n),   I(n+1) = I(n) + d(n+1)
+
+Source: Stoer & Bulirsch, *Introduction to Numerical Analysis*, sec. 2.3 (Reinsch's
+algorithm for trigonometric sums): frequency sensitivity about u tan(phi/2) instead of
+u cot(phi). One multiply and two adds a pixel.
+"""
+
+from ._common import assemble
+
+
+def reinsch(wa, wt, sin_phi, sin_half_phi, steps, *, bk, fmt):
+    xp = bk.xp
+    lam = -4.0 * (sin_half_phi * sin_half_phi)
+    d1 = wa * (0.5 * lam) + wt * sin_phi
+    i1 = wa + d1
+
+    def step(state):
+        d, cur = state
+        d = d + lam * cur
+        nxt = cur + d
+        return (d, nxt), nxt
+
+    rest = bk.recur(step, (d1, i1), steps - 1)
+    return assemble([wa, i1], rest, xp)

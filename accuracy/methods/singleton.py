@@ -1,0 +1,25 @@
+"""Singleton's coupled rotation: Z_n by increments, never forming 1 - cos(phi).
+
+    a = 2 sin^2(phi/2),  b = sin(phi)
+    c <- c - (a c + b s),  s <- s - (a s - b c),   I(n) = Ia c + It s
+
+Source: R. C. Singleton, "On computing the fast Fourier transform", CACM 10(10), 1967
+(the trigonometric recurrence); MATH.md sec. 2.
+"""
+
+from ._common import assemble
+
+
+def singleton(wa, wt, sin_phi, sin_half_phi, steps, *, bk, fmt):
+    xp = bk.xp
+    a = 2.0 * (sin_half_phi * sin_half_phi)
+    b = sin_phi
+    one = xp.ones_like(sin_phi)
+
+    def step(z):
+        c, s = z
+        c, s = c - (a * c + b * s), s - (a * s - b * c)
+        return (c, s), wa * c + wt * s
+
+    rest = bk.recur(step, (one, 0.0 * one), steps)
+    return assemble(wa, rest, xp)

@@ -1,0 +1,76 @@
+"""Elementary functions over three arithmetics, so that one formula serves all three.
+
+The per-scanline setup (``accuracy.setup``) is written once against this interface and
+runs on numpy arrays (rounded per operation), on JAX arrays (traced by XLA), and on
+mpmath numbers in a private context (the exact value, for ``accuracy.truth``).
+Constants are given exactly (ints or ``fractions.Fraction``); ``const`` turns them into
+a Python float for the array arithmetics (rounded to the format at first use, as a
+weakly typed scalar) and into an mpf at the context's precision for mpmath.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+
+class ArrayOps:
+    """numpy or jax.numpy; arrays keep their (studied) dtype through every operation."""
+
+    def __init__(self, xp):
+        self.xp = xp
+        self.sqrt = xp.sqrt
+        self.acos = xp.arccos
+        self.asin = xp.arcsin
+        self.atan2 = xp.arctan2
+        self.cos = xp.cos
+        self.sin = xp.sin
+        self.abs = xp.abs
+        self.maximum = xp.maximum
+        self.minimum = xp.minimum
+        self.where = xp.where
+
+    @staticmethod
+    def const(x) -> float:
+        return float(x)
+
+    def pi(self) -> float:
+        import math
+
+        return math.pi
+
+
+class MpOps:
+    """A private mpmath context (never the global ``mp``): scalars, not arrays."""
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.sqrt = ctx.sqrt
+        self.acos = ctx.acos
+        self.asin = ctx.asin
+        self.atan2 = ctx.atan2
+        self.cos = ctx.cos
+        self.sin = ctx.sin
+        self.abs = abs
+
+    def maximum(self, a, b):
+        return a if a >= b else b
+
+    def minimum(self, a, b):
+        return a if a <= b else b
+
+    @staticmethod
+    def where(cond, a, b):
+        return a if cond else b
+
+    def const(self, x):
+        if isinstance(x, Fraction):
+            return self.ctx.mpf(x.numerator) / x.denominator
+        return self.ctx.mpf(x)
+
+    def pi(self):
+        return +self.ctx.pi
+
+
+def dot3(a, b):
+    """a . b over the last axis of length 3, summed left to right (no reduction op)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]

@@ -1,0 +1,199 @@
+"""``shade``: one entry point for every method, format and arithmetic.
+
+The pipeline for a batch of scanlines (MATH.md sec. 1), all in the studied format:
+
+1. check and round the inputs to the format (``accuracy.inputs``);
+2. normalize Na, Nb, L (and V) in the format, after an exact power-of-two scaling;
+   with ``normalize=False`` they are taken as given;
+3. per scanline: c, Nt, sin(theta) (``accuracy.setup.geometry``), then the angle setup
+   (``acos``, ``atan2``, ``maclaurin:N``), then Ia = L.Na, It = L.Nt;
+4. the method's kernel, for the diffuse light and, with ``view``, for the Blinn half
+   vector H = (L+V)/|L+V| from the same Z: S(n) = max(0, H.N(n))^shininess;
+5. scanlines with theta < eps take the fallback (``constant``: the paper's Z = (1,0);
+   ``gouraud``; ``phong``).
+
+Backends: ``jax`` (jit; XLA's fused multiply-adds) and ``numpy`` (per-operation
+rounding). Nothing comes back silently as NaN: a non-finite result raises, naming the
+scanline.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from . import backends, inputs, methods
+from . import setup as setup_mod
+from .dtypes import Format, resolve as resolve_dtype
+from .ops import ArrayOps, dot3
+
+FIELDS = ("wa", "wt", "wb", "w", "na", "nb", "k", "theta", "phi", "cos_phi", "sin_phi", "sin_half_phi")
+
+
+class Terms(NamedTuple):
+    diffuse: np.ndarray
+    specular: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything static about a computation: it keys the jit cache."""
+    method: str
+    fallback: str
+    setup: str
+    dtype: str
+    backend: str
+    steps: int
+    specular: bool
+    normalize: bool
+    use_fallback: bool
+    per_scanline_k: bool
+
+
+def normalize(v, xp):
+    return v / xp.sqrt(dot3(v, v))[..., None]
+
+
+def run_method(m, fields, steps, bk, fmt, shininess):
+    """The method's kernel on the stacked channels (diffuse, then specular)."""
+    xp = bk.xp
+    if m.interpolates == "intensity" and shininess is not None:
+        # Gouraud lights the vertices, then interpolates the lit values
+        fields = dict(fields)
+        for key in ("wa", "wb"):
+            v = fields[key]
+            fields[key] = xp.concatenate([v[:1], xp.maximum(v[1:], 0.0) ** shininess])
+    out = m.kernel(*[fields[f] for f in m.inputs], steps, bk=bk, fmt=fmt)
+    if shininess is not None and m.interpolates != "intensity":
+        out = xp.concatenate([out[:1], xp.maximum(out[1:], 0.0) ** shininess])
+    return out
+
+
+def compute(cfg: Config, na, nb, light, view, k, eps, shininess):
+    """The whole pipeline in one backend; arrays (S, 3) in the format.
+
+    Returns (channels (C, S, steps+1), antipodal flags (S,)).
+    """
+    bk = backends.resolve(cfg.backend)
+    fmt = resolve_dtype(cfg.dtype)
+    xp = bk.xp
+    ops = ArrayOps(xp)
+    m = methods.resolve(cfg.method)
+    if cfg.normalize:
+        na, nb, light = normalize(na, xp), normalize(nb, xp), normalize(light, xp)
+        if view is not None:
+            view = normalize(view, xp)
+    dirs = [light]
+    if view is not None:
+        dirs.append(normalize(light + view, xp))
+    w = xp.stack(dirs)                                    # (C, S, 3)
+    geo = setup_mod.geometry(na, nb, ops)
+    kf = xp.asarray(k)
+    ang = setup_mod.parse(cfg.setup).angles(geo, kf, ops, lambda a, b: bk.exact_ratio(a, b, fmt))
+    fields = dict(wa=dot3(w, na), wt=dot3(w, geo.nt), wb=dot3(w, nb), w=w, na=na, nb=nb,
+                  k=kf, **ang._asdict())
+    out = run_method(m, fields, cfg.steps, bk, fmt, shininess)
+    if cfg.use_fallback:
+        fb = run_method(methods.resolve_fallback(cfg.fallback), fields, cfg.steps, bk, fmt, shininess)
+        out = xp.where((ang.theta < eps)[..., None], fb, out)
+    antipodal = (geo.s == 0) & (geo.c < 0)
+    return out, antipodal
+
+
+@functools.lru_cache(maxsize=512)
+def _jitted(cfg: Config):
+    import jax
+
+    return jax.jit(functools.partial(compute, cfg))
+
+
+def _run(cfg: Config, batch: inputs.Batch, eps, shininess, fmt: Format):
+    na, nb, light, view = batch.na, batch.nb, batch.light, batch.view
+    if cfg.normalize:
+        na, nb, light = (inputs.scale_pow2(v, fmt) for v in (na, nb, light))
+        view = None if view is None else inputs.scale_pow2(view, fmt)
+    k = np.full(batch.size, batch.k, np.int64) if np.ndim(batch.k) == 0 else batch.k
+    if cfg.backend == "numpy":
+        with np.errstate(all="ignore"):
+            out, antipodal = compute(cfg, na, nb, light, view, k, eps, shininess)
+        return np.asarray(out), np.asarray(antipodal)
+    with backends.precision_scope(fmt):
+        out, antipodal = _jitted(cfg)(na, nb, light, view, k, eps, shininess)
+        return np.asarray(out), np.asarray(antipodal)
+
+
+def shade_terms(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos",
+                eps=0.0, fallback="constant", view=None, shininess=None, normalize=True) -> Terms:
+    """Diffuse and (with ``view``) Blinn specular intensities from the same Z.
+
+    Arrays of shape (..., 3) broadcast; each result has shape (..., k+1), n = 0 at ``na``
+    and n = k at ``nb``, in the studied ``dtype``. ``k`` may also be an integer array
+    (one per scanline): the results then have max(k)+1 samples and are zero past each
+    scanline's own k. See ``shade`` for the arguments.
+    """
+    m = methods.resolve(method)
+    methods.resolve_fallback(fallback)
+    fmt = resolve_dtype(dtype)
+    if backend not in backends.BACKENDS:
+        raise ValueError(f"backend: unknown backend {backend!r}; valid: {', '.join(backends.BACKENDS)}")
+    choice = setup_mod.parse(setup)
+    try:
+        eps = float(eps)
+    except (TypeError, ValueError):
+        raise ValueError(f"eps: must be a number >= 0, got {eps!r}") from None
+    if not np.isfinite(eps) or eps < 0:
+        raise ValueError(f"eps: must be finite and >= 0, got {eps}")
+    if (view is None) != (shininess is None):
+        raise ValueError("view, shininess: the specular term needs both (or neither)")
+    if shininess is not None:
+        shininess = float(shininess)
+        if not np.isfinite(shininess) or shininess <= 0:
+            raise ValueError(f"shininess: must be finite and > 0, got {shininess}")
+    batch = inputs.prepare(na, nb, light, k, view, fmt)
+    cfg = Config(m.name, fallback, choice.label, fmt.name, backend, batch.steps,
+                 view is not None, bool(normalize), eps > 0, np.ndim(batch.k) > 0)
+    out, antipodal = _run(cfg, batch, eps, shininess, fmt)
+    if antipodal.any():
+        i = int(np.flatnonzero(antipodal)[0])
+        raise ValueError(f"na, nb: opposite normals at {inputs.where_in_batch(i, batch.shape)} "
+                         f"(in {fmt.name}): slerp is undefined")
+    if np.ndim(batch.k):
+        out = np.where(np.arange(batch.steps + 1) <= batch.k[:, None], out, 0).astype(out.dtype)
+    bad = ~np.isfinite(out.astype(np.float64)).all(axis=-1)
+    if bad.any():
+        c, i = (int(v[0]) for v in np.nonzero(bad))
+        term = "specular" if c else "diffuse"
+        raise ValueError(f"{method} in {fmt.name} ({backend}) gave a non-finite {term} value at "
+                         f"{inputs.where_in_batch(i, batch.shape)}; inputs: na={batch.na[i]}, "
+                         f"nb={batch.nb[i]}, light={batch.light[i]}")
+    shape = batch.shape + (batch.steps + 1,)
+    diffuse = out[0].reshape(shape)
+    specular = out[1].reshape(shape) if view is not None else None
+    return Terms(diffuse, specular)
+
+
+def shade(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos", eps=0.0,
+          fallback="constant", view=None, shininess=None, normalize=True) -> np.ndarray:
+    """Shade scanlines by ``method``: intensities of shape (..., k+1) in ``dtype``.
+
+    method     a name in ``accuracy.METHODS``
+    na, nb     edge normals (..., 3); light (and view) directions (..., 3); all broadcast
+    k          steps per scanline (integer >= 1): samples n = 0..k, t = n/k
+    dtype      float16 | bfloat16 | float32 | float64: the studied format
+    backend    jax (jit, fused multiply-adds) | numpy (every operation rounded)
+    setup      acos | atan2 | maclaurin:N  (``accuracy.setup.SETUPS``)
+    eps        scanlines with computed theta < eps take ``fallback``
+    fallback   constant (the paper's Z = (1, 0)) | gouraud | phong
+    view, shininess   if given, return the Blinn specular term max(0, H.N)^shininess
+                      computed from the same Z instead of the diffuse one
+    normalize  normalize the inputs in ``dtype`` (the paper's requirement); False takes
+               them as given
+
+    Diffuse values are not clamped at 0 (MATH.md sec. 1).
+    """
+    terms = shade_terms(method, na, nb, light, k, dtype=dtype, backend=backend, setup=setup, eps=eps,
+                        fallback=fallback, view=view, shininess=shininess, normalize=normalize)
+    return terms.specular if view is not None else terms.diffuse

@@ -1,0 +1,204 @@
+"""Ground truth: the exact real-number value of a method on the rounded inputs.
+
+``truth.shade`` takes the same arguments as ``accuracy.shade`` and returns what that
+method would give in exact arithmetic (MATH.md sec. 3):
+
+1. the inputs are rounded to ``dtype``, exactly as the method saw them;
+2. they are normalized exactly, and the setup (the same code as the method's, from
+   ``accuracy.setup``, run on mpmath numbers) gives its exact values - so a truncated
+   Maclaurin setup is part of the method's exact value, while its rounding is not;
+3. the method's closed form is evaluated per sample:
+
+   - ``slerp``:    Ia cos(t theta) + It sin(t theta)
+   - ``power``:    Ia Re(Z^n) + It Im(Z^n), Z^n = r^n e^{i n alpha} (De Moivre, prefix,
+                   Singleton; Z from the setup's exact cos, sin, or increments)
+   - ``two_term``: the solution of x(n+1) = 2C x(n) - x(n-1), x(0) = Ia,
+                   x(1) = Ia C + It S (Chebyshev, Reinsch): Ia cos(n a) + It S sin(n a)/sin(a)
+   - ``phong``, ``gouraud``, ``constant``: their formulas, exactly.
+
+All of it runs in a private mpmath context (``mpmath.mp.clone()``) at ``prec`` bits,
+at least 4x the format's significand (default max(4p, 128)); the global ``mp`` is never
+touched. ``ideal`` gives the exact slerp, Phong and Gouraud curves themselves, so a
+study can separate model error (method's exact curve against Phong's), setup error
+(exact curve with a trig-free setup against the exact setup) and rounding error
+(computed against this).
+"""
+
+from __future__ import annotations
+
+import mpmath
+import numpy as np
+
+from . import inputs, methods
+from . import setup as setup_mod
+from .dtypes import Format, resolve as resolve_dtype
+from .ops import MpOps
+
+
+def default_precision(fmt: Format) -> int:
+    """Bits of working precision: at least 4x the format's, and never under 128."""
+    return max(4 * fmt.precision, 128)
+
+
+def context(prec: int):
+    """A private mpmath context at ``prec`` bits."""
+    ctx = mpmath.mp.clone()
+    ctx.prec = int(prec)
+    return ctx
+
+
+def _vec(ctx, row):
+    return [ctx.mpf(float(x)) for x in np.asarray(row, np.float64)]
+
+
+def _unit(ctx, v):
+    r = ctx.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    return [x / r for x in v]
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _curve(ctx, m, f, k, steps):
+    """The exact samples n = 0..k of method ``m`` for one channel; f holds its fields."""
+    kk = ctx.mpf(k)
+    if m.exact == "constant":
+        return [f["wa"]] * (k + 1)
+    if m.exact == "gouraud":
+        return [(1 - n / kk) * f["wa"] + (n / kk) * f["wb"] for n in range(k + 1)]
+    if m.exact == "phong":
+        na, nb, w = f["na"], f["nb"], f["w"]
+        out = []
+        for n in range(k + 1):
+            t = n / kk
+            v = [(1 - t) * a + t * b for a, b in zip(na, nb)]
+            out.append(_dot(w, v) / ctx.sqrt(_dot(v, v)))
+        return out
+    wa, wt = f["wa"], f["wt"]
+    if m.exact == "slerp":
+        out = []
+        for n in range(k + 1):
+            c, s = ctx.cos_sin(f["theta"] * n / kk)
+            out.append(wa * c + wt * s)
+        return out
+    p, q = m.exact_params(f["angles"], f["ops"])
+    if m.exact == "power":
+        r, alpha = ctx.hypot(p, q), ctx.atan2(q, p)
+        out = []
+        for n in range(k + 1):
+            c, s = ctx.cos_sin(n * alpha)
+            rn = r ** n
+            out.append(rn * (wa * c + wt * s))
+        return out
+    if m.exact == "two_term":
+        x1 = wa * p + wt * q
+        if -1 < p < 1:
+            a = ctx.acos(p)
+            b = wt * q / ctx.sin(a)
+            return [wa * c + b * s for c, s in (ctx.cos_sin(n * a) for n in range(k + 1))]
+        return _two_term_roots(ctx, p, wa, x1, k)
+    raise AssertionError(f"no exact form {m.exact!r}")
+
+
+def _two_term_roots(ctx, c, x0, x1, k):
+    """x(n) of x(n+1) = 2c x(n) - x(n-1) when |c| >= 1, from its characteristic roots."""
+    if c * c == 1:
+        rho = ctx.mpf(c)
+        return [(x0 + n * (x1 / rho - x0)) * rho ** n for n in range(k + 1)]
+    d = ctx.sqrt(c * c - 1)
+    r1, r2 = c + d, c - d
+    a = (x1 - x0 * r2) / (r1 - r2)
+    b = x0 - a
+    return [a * r1 ** n + b * r2 ** n for n in range(k + 1)]
+
+
+def _scanline(ctx, ops, m, fb, choice, rows, k, eps, shininess, normalize):
+    """Exact channels [diffuse, (specular)] of one scanline, each a list of k+1 mpf."""
+    na, nb, light, view = (None if r is None else _vec(ctx, r) for r in rows)
+    if normalize:
+        na, nb, light = _unit(ctx, na), _unit(ctx, nb), _unit(ctx, light)
+        view = None if view is None else _unit(ctx, view)
+    dirs = [light] + ([_unit(ctx, [a + b for a, b in zip(light, view)])] if view is not None else [])
+    geo = setup_mod.geometry_exact(na, nb, ops)
+    if geo.s == 0 and geo.c < 0:
+        return None
+    ang = choice.angles(geo, k, ops, lambda a, b: a / b)
+    use = fb if (eps > 0 and ang.theta < eps) else m
+    chans = []
+    for ci, w in enumerate(dirs):
+        f = dict(wa=_dot(w, na), wt=_dot(w, geo.nt), wb=_dot(w, nb), w=w, na=na, nb=nb,
+                 theta=ang.theta, angles=ang, ops=ops)
+        spec = ci == 1
+        if spec and use.interpolates == "intensity":
+            f["wa"] = ctx.power(max(f["wa"], 0), shininess)
+            f["wb"] = ctx.power(max(f["wb"], 0), shininess)
+        vals = _curve(ctx, use, f, k, k)
+        if spec and use.interpolates != "intensity":
+            vals = [ctx.power(max(v, 0), shininess) for v in vals]
+        chans.append(vals)
+    return chans
+
+
+def shade_terms(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=0.0,
+                fallback="constant", view=None, shininess=None, normalize=True, prec=None,
+                as_mpf=False):
+    """Exact (diffuse, specular-or-None) of ``method``, as float64 (or mpf object) arrays."""
+    m = methods.resolve(method)
+    fb = methods.resolve_fallback(fallback)
+    fmt = resolve_dtype(dtype)
+    choice = setup_mod.parse(setup)
+    if (view is None) != (shininess is None):
+        raise ValueError("view, shininess: the specular term needs both (or neither)")
+    eps = float(eps)
+    if not np.isfinite(eps) or eps < 0:
+        raise ValueError(f"eps: must be finite and >= 0, got {eps}")
+    prec = default_precision(fmt) if prec is None else int(prec)
+    if prec < 4 * fmt.precision:
+        raise ValueError(f"prec: {prec} bits is under 4x {fmt.name}'s {fmt.precision}")
+    batch = inputs.prepare(na, nb, light, k, view, fmt)
+    ctx = context(prec)
+    ops = MpOps(ctx)
+    ks = np.broadcast_to(np.asarray(batch.k), (batch.size,))
+    n_ch = 1 if view is None else 2
+    out = np.zeros((n_ch, batch.size, batch.steps + 1), dtype=object if as_mpf else np.float64)
+    for i in range(batch.size):
+        rows = (batch.na[i], batch.nb[i], batch.light[i], None if view is None else batch.view[i])
+        chans = _scanline(ctx, ops, m, fb, choice, rows, int(ks[i]), eps, shininess, normalize)
+        if chans is None:
+            raise ValueError(f"na, nb: opposite normals at {inputs.where_in_batch(i, batch.shape)} "
+                             f"(in {fmt.name}): slerp is undefined")
+        for c, vals in enumerate(chans):
+            out[c, i, : len(vals)] = vals if as_mpf else [float(v) for v in vals]
+    if as_mpf:
+        out[out == 0] = ctx.mpf(0)
+    shape = batch.shape + (batch.steps + 1,)
+    return out[0].reshape(shape), (out[1].reshape(shape) if view is not None else None)
+
+
+def shade(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=0.0, fallback="constant",
+          view=None, shininess=None, normalize=True, prec=None, as_mpf=False):
+    """The exact value of ``accuracy.shade(method, ...)`` with the same arguments.
+
+    Returns float64 (or, with ``as_mpf``, mpmath numbers in an object array) of shape
+    (..., k+1): diffuse, or with ``view`` and ``shininess`` the Blinn specular term.
+    ``prec`` is the working precision in bits (default ``default_precision(dtype)``).
+    """
+    d, s = shade_terms(method, na, nb, light, k, dtype=dtype, setup=setup, eps=eps, fallback=fallback,
+                       view=view, shininess=shininess, normalize=normalize, prec=prec, as_mpf=as_mpf)
+    return s if view is not None else d
+
+
+IDEALS = ("slerp", "phong", "gouraud")
+
+
+def ideal(curve, na, nb, light, k, *, dtype="float64", view=None, shininess=None, prec=None,
+          as_mpf=False):
+    """The exact ideal curve: exact slerp (acos setup), exact Phong or exact Gouraud.
+
+    With ``dtype`` the inputs are rounded to that format first (float64 by default).
+    """
+    if curve not in IDEALS:
+        raise ValueError(f"curve: unknown ideal curve {curve!r}; valid: {', '.join(IDEALS)}")
+    return shade(curve, na, nb, light, k, dtype=dtype, setup="acos", view=view, shininess=shininess,
+                 prec=prec, as_mpf=as_mpf)
