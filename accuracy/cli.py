@@ -1,0 +1,153 @@
+"""The ``accuracy`` command line.
+
+    accuracy methods [--json]                 the registry as a table
+    accuracy shade --method demoivre --na 0,0,1 --nb 1,0,0 --light 0,0.6,0.8 --k 8
+                   [--dtype float32] [--backend jax] [--setup acos] [--truth] [--json]
+    accuracy demo                             every method's error against truth
+
+Further subcommands (reproduce, sweep, bench) live in their own modules, listed in
+``EXTENSIONS``; each provides ``register(subparsers)``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+
+import numpy as np
+
+EXTENSIONS = ()
+
+
+def _vector(text: str):
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected three comma-separated numbers, got {text!r}")
+    if len(vals) != 3:
+        raise argparse.ArgumentTypeError(f"expected three comma-separated numbers, got {text!r}")
+    return vals
+
+
+def registry_rows():
+    from . import opcount
+    from .methods import METHODS
+
+    rows = []
+    for name, m in METHODS.items():
+        row = {"method": name, "source": m.source}
+        row.update(opcount.per_pixel(name))
+        row["growth"] = m.bound.law
+        rows.append(row)
+    return rows
+
+
+def format_table(rows, columns) -> str:
+    cells = [[str(r[c]) for c in columns] for r in rows]
+    widths = [max(len(c), *(len(x[i]) for x in cells)) for i, c in enumerate(columns)]
+    line = "  ".join(c.ljust(w) for c, w in zip(columns, widths))
+    out = [line, "  ".join("-" * w for w in widths)]
+    out += ["  ".join(x.ljust(w) for x, w in zip(row, widths)) for row in cells]
+    return "\n".join(out)
+
+
+def cmd_methods(args):
+    rows = registry_rows()
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print("Per-pixel operations are measured from each kernel's jaxpr (float32).")
+    print(format_table(rows, ["method", "mul", "add", "div", "sqrt", "trig", "growth", "source"]))
+    return 0
+
+
+def cmd_shade(args):
+    from . import metrics, shade, truth
+
+    kw = dict(dtype=args.dtype, setup=args.setup, eps=args.eps, fallback=args.fallback)
+    if args.view is not None:
+        kw.update(view=args.view, shininess=args.shininess)
+    values = shade(args.method, args.na, args.nb, args.light, args.k, backend=args.backend,
+                   normalize=not args.as_given, **kw)
+    rec = {"method": args.method, "dtype": args.dtype, "backend": args.backend, "setup": args.setup,
+           "k": args.k, "n": list(range(args.k + 1)), "intensity": [float(v) for v in values]}
+    if args.truth:
+        exact = truth.shade(args.method, args.na, args.nb, args.light, args.k,
+                            normalize=not args.as_given, **kw)
+        rec["truth"] = [float(v) for v in exact]
+        rec["abs_error"] = [float(v) for v in metrics.abs_error(values, exact)]
+        rec["ulps"] = [int(v) for v in metrics.ulps(values, exact, args.dtype)]
+        rec["truth_precision_bits"] = truth.default_precision(__import__("accuracy").FORMATS[args.dtype])
+    if args.json:
+        print(json.dumps(rec, indent=2))
+        return 0
+    cols = ["n", "intensity"] + (["truth", "abs_error", "ulps"] if args.truth else [])
+    rows = [{c: (f"{rec[c][i]:.17g}" if isinstance(rec[c][i], float) else rec[c][i]) for c in cols}
+            for i in range(args.k + 1)]
+    print(f"# {args.method}, {args.dtype}, {args.backend} arithmetic, setup {args.setup}, k = {args.k}")
+    print(format_table(rows, cols))
+    return 0
+
+
+def cmd_demo(args):
+    from . import demo
+
+    return demo.main(["--k", str(args.k), "--scanlines", str(args.scanlines), "--seed", str(args.seed)])
+
+
+def build_parser():
+    from .backends import BACKENDS
+    from .dtypes import DTYPES
+    from .methods import FALLBACKS, METHODS
+
+    p = argparse.ArgumentParser(prog="accuracy", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    pm = sub.add_parser("methods", help="print the method registry")
+    pm.add_argument("--json", action="store_true")
+    pm.set_defaults(func=cmd_methods)
+
+    ps = sub.add_parser("shade", help="shade one scanline")
+    ps.add_argument("--method", required=True, choices=list(METHODS))
+    ps.add_argument("--na", required=True, type=_vector)
+    ps.add_argument("--nb", required=True, type=_vector)
+    ps.add_argument("--light", required=True, type=_vector)
+    ps.add_argument("--view", type=_vector)
+    ps.add_argument("--shininess", type=float, default=None)
+    ps.add_argument("--k", required=True, type=int)
+    ps.add_argument("--dtype", default="float32", choices=list(DTYPES))
+    ps.add_argument("--backend", default="jax", choices=list(BACKENDS))
+    ps.add_argument("--setup", default="acos")
+    ps.add_argument("--eps", type=float, default=0.0)
+    ps.add_argument("--fallback", default="constant", choices=list(FALLBACKS))
+    ps.add_argument("--as-given", action="store_true", help="do not normalize the inputs")
+    ps.add_argument("--truth", action="store_true", help="print exact values and errors beside")
+    ps.add_argument("--json", action="store_true")
+    ps.set_defaults(func=cmd_shade)
+
+    pd = sub.add_parser("demo", help="every method's error against truth, briefly")
+    pd.add_argument("--k", type=int, default=256)
+    pd.add_argument("--scanlines", type=int, default=64)
+    pd.add_argument("--seed", type=int, default=0)
+    pd.set_defaults(func=cmd_demo)
+
+    for mod in EXTENSIONS:
+        importlib.import_module(mod).register(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.command == "shade" and args.view is not None and args.shininess is None:
+        args.shininess = 32.0
+    try:
+        return int(args.func(args) or 0)
+    except ValueError as exc:
+        print(f"accuracy {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,41 @@
+"""A short demonstration: every method's rounding error against mpmath truth.
+
+For seeded random scanlines (theta uniform in (0.001, pi - 0.001), light uniform on the
+sphere), each method x format x arithmetic is shaded and compared with
+``accuracy.truth``; the table gives the max absolute error, max ULPs and the share of
+8-bit display values that change.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from . import DTYPES, METHODS, metrics, samples, shade, truth
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="accuracy demo")
+    p.add_argument("--k", type=int, default=256)
+    p.add_argument("--scanlines", type=int, default=64)
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    na, nb, light, _ = samples.scanlines(args.scanlines, seed=args.seed)
+    print(f"# {args.scanlines} random scanlines (seed {args.seed}), k = {args.k}; truth: mpmath "
+          f"at max(4p, 128) bits on the inputs rounded to each format")
+    print(f"{'method':16s} {'dtype':9s} {'arith':6s} {'max abs err':>12s} {'err/u':>9s} "
+          f"{'max ulps':>9s} {'8-bit changed':>13s}")
+    t0 = time.perf_counter()
+    for dt in DTYPES:
+        u = __import__("accuracy").FORMATS[dt].unit_roundoff
+        for name in METHODS:
+            exact = truth.shade(name, na, nb, light, args.k, dtype=dt)
+            for be in ("numpy", "jax"):
+                got = shade(name, na, nb, light, args.k, dtype=dt, backend=be)
+                s = metrics.summary(got, exact, dt)
+                print(f"{name:16s} {dt:9s} {be:6s} {s['max_abs']:12.3e} {s['max_abs'] / u:9.1f} "
+                      f"{s['max_ulps']:9d} {100 * s['display_changed']:12.2f}%")
+    print(f"# {time.perf_counter() - t0:.1f} s")
+    return 0
