@@ -1,0 +1,77 @@
+"""Results tables keep their provenance, and are written atomically."""
+
+import os
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from accuracy import provenance
+
+
+def _table():
+    return pd.DataFrame({"method": ["demoivre", "phong"], "dtype": ["float32", "float32"],
+                         "arithmetic": ["jax-jit", "numpy"], "metric": ["max_abs"] * 2,
+                         "value": [1.5e-7, 2.5e-8]})
+
+
+def test_round_trip_keeps_values_and_provenance(tmp_path):
+    path = provenance.write_table(_table(), tmp_path / "t.parquet", seed=7, sizes={"k": 64},
+                                  truth_prec=128)
+    df = provenance.read_table(path)
+    pd.testing.assert_frame_equal(df[list(_table().columns)], _table())
+    info = df.attrs["provenance"]
+    assert info["seed"] == 7 and info["sizes"] == {"k": 64} and info["truth_prec"] == 128
+    assert info["versions"]["numpy"] == np.__version__
+    assert info["xla_flags"] == os.environ.get("XLA_FLAGS", "")
+    # the same facts as columns, so a concatenation of tables keeps them per row
+    assert (df["seed"] == 7).all() and (df["truth_prec"] == 128).all()
+    assert df["git_commit"].iloc[0] == info["git_commit"]
+
+
+def test_row_values_win_over_constant_provenance(tmp_path):
+    # the table has per-row arithmetic; a run-wide arithmetic must not overwrite it
+    path = provenance.write_table(_table(), tmp_path / "t.parquet", arithmetic="mixed")
+    df = provenance.read_table(path)
+    assert list(df["arithmetic"]) == ["jax-jit", "numpy"]
+    assert df.attrs["provenance"]["arithmetic"] == "mixed"
+
+
+def test_commit_is_this_repository(tmp_path):
+    state = provenance.git_state()
+    if state["git_commit"] == "unknown":
+        pytest.skip("not in a git checkout")
+    assert len(state["git_commit"]) == 40 and int(state["git_commit"], 16) >= 0
+
+
+def test_write_is_atomic_and_leaves_no_temporary(tmp_path, monkeypatch):
+    target = tmp_path / "t.parquet"
+    provenance.write_table(_table(), target, seed=1)
+    before = target.read_bytes()
+
+    import pyarrow.parquet as pq
+
+    def broken(table, where, **kw):
+        with open(where, "wb") as f:
+            f.write(b"half a table")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pq, "write_table", broken)
+    with pytest.raises(OSError):
+        provenance.write_table(_table().iloc[:1], target, seed=2)
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.parquet"]
+
+
+def test_same_inputs_same_table(tmp_path):
+    a = provenance.write_table(_table(), tmp_path / "a.parquet", seed=3)
+    b = provenance.write_table(_table(), tmp_path / "b.parquet", seed=3)
+    pd.testing.assert_frame_equal(provenance.read_table(a), provenance.read_table(b))
+    assert provenance.read_provenance(a) == provenance.read_provenance(b)
+
+
+def test_missing_provenance_is_an_error(tmp_path):
+    path = tmp_path / "plain.parquet"
+    _table().to_parquet(path)
+    with pytest.raises(ValueError, match="no accuracy provenance"):
+        provenance.read_table(path)
