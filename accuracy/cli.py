@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-EXTENSIONS = ()
+EXTENSIONS = ("accuracy.sweep.cli",)
 
 
 def _vector(text: str):

@@ -1,0 +1,110 @@
+"""Ground truth, cached on disk by its inputs: a sweep never recomputes truth it has.
+
+The key is a sha1 of the inputs *as rounded to the studied format* (what truth sees)
+and of every argument that changes the exact value: the method or ideal curve, setup,
+dtype, working precision, k, eps, fallback, normalization. Values are stored as
+``.npy`` under ``<out>/truth/<2 hex>/<key>.npy``, written atomically (temporary file
+and ``os.replace``), so a killed sweep leaves whole entries or none, and concurrent
+workers computing the same entry both write the same bytes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .. import truth as truth_mod
+from ..dtypes import resolve as resolve_dtype
+from .store import TMP_PREFIX
+
+
+def key(kind: str, arrays, dtype: str, **params) -> str:
+    """sha1 over the kind, the arguments and the inputs rounded to ``dtype``."""
+    fmt = resolve_dtype(dtype)
+    h = hashlib.sha1()
+    h.update(json.dumps({"kind": kind, "dtype": fmt.name, **params}, sort_keys=True, default=str).encode())
+    for a in arrays:
+        if a is None:
+            h.update(b"none")
+            continue
+        r = np.ascontiguousarray(np.asarray(a, np.float64).astype(fmt.np_dtype))
+        h.update(str(r.shape).encode())
+        h.update(r.tobytes())
+    return h.hexdigest()
+
+
+class TruthCache:
+    """``shade`` and ``ideal`` as in ``accuracy.truth``, remembered by input.
+
+    ``root=None`` keeps entries in memory only. ``hits`` and ``misses`` count lookups.
+    """
+
+    def __init__(self, root=None):
+        self.root = None if root is None else Path(root)
+        self._mem: dict = {}
+        self.hits = 0
+        self.misses = 0
+
+    def _path(self, k: str) -> Path:
+        return self.root / k[:2] / f"{k}.npy"
+
+    def _load(self, k):
+        if k in self._mem:
+            return self._mem[k]
+        if self.root is not None:
+            p = self._path(k)
+            if p.exists():
+                try:
+                    v = np.load(p, allow_pickle=False)
+                except (OSError, ValueError):   # a torn file cannot exist, but be safe
+                    return None
+                self._mem[k] = v
+                return v
+        return None
+
+    def _store(self, k, value):
+        self._mem[k] = value
+        if self.root is None:
+            return
+        p = self._path(k)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=TMP_PREFIX, suffix=".npy", dir=p.parent)
+        try:
+            with os.fdopen(fd, "wb") as f:
+                np.save(f, value, allow_pickle=False)
+            os.replace(tmp, p)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+
+    def get(self, k, compute):
+        v = self._load(k)
+        if v is not None:
+            self.hits += 1
+            return v
+        self.misses += 1
+        v = np.asarray(compute())
+        self._store(k, v)
+        return v
+
+    def shade(self, method, na, nb, light, k, *, dtype, setup="acos", eps=0.0, fallback="constant",
+              normalize=True, prec=None):
+        """``accuracy.truth.shade`` (diffuse), cached."""
+        prec = truth_mod.default_precision(resolve_dtype(dtype)) if prec is None else int(prec)
+        kk = key("shade", (na, nb, light), dtype, method=method, setup=setup, k=int(k), eps=float(eps),
+                 fallback=fallback if eps > 0 else "-", normalize=bool(normalize), prec=prec)
+        return self.get(kk, lambda: truth_mod.shade(method, na, nb, light, int(k), dtype=dtype, setup=setup,
+                                                    eps=eps, fallback=fallback, normalize=normalize,
+                                                    prec=prec))
+
+    def ideal(self, curve, na, nb, light, k, *, dtype, prec=None):
+        """``accuracy.truth.ideal`` on inputs rounded to ``dtype``, cached."""
+        prec = truth_mod.default_precision(resolve_dtype(dtype)) if prec is None else int(prec)
+        kk = key("ideal", (na, nb, light), dtype, curve=curve, k=int(k), prec=prec)
+        return self.get(kk, lambda: truth_mod.ideal(curve, na, nb, light, int(k), dtype=dtype, prec=prec))

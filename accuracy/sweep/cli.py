@@ -1,0 +1,53 @@
+"""``accuracy sweep STUDY --out DIR [--quick] [--scheduler ADDRESS|local:N] [--workers N]``.
+
+Runs the study's missing chunks (see ``accuracy.sweep.runner``), writes
+``DIR/<study>.parquet``, then the study's tables and figures (``--report`` directories,
+default ``results/`` and ``figures/``, and its ``paper/`` section) unless ``--no-report``.
+"""
+
+from __future__ import annotations
+
+
+def cmd_sweep(args):
+    from .runner import load_study, run
+
+    table = run(args.study, args.out, quick=args.quick, scheduler=args.scheduler, workers=args.workers,
+                progress=not args.no_progress, max_chunks=args.max_chunks)
+    if table is None:
+        print(f"accuracy sweep {args.study}: stopped after {args.max_chunks} chunk(s); rerun to finish")
+        return 0
+    print(f"{len(table)} rows -> {args.out}")
+    if not args.no_report:
+        mod = load_study(args.study)
+        paths = mod.report(table, results_dir=args.results, figures_dir=args.figures, paper_dir=args.paper,
+                           quick=args.quick)
+        for p in paths:
+            print(f"wrote {p}")
+    return 0
+
+
+def register(subparsers):
+    from .runner import STUDIES
+
+    p = subparsers.add_parser("sweep", help="run a study's parameter sweep (resumable; local or Dask)")
+    p.add_argument("study", choices=list(STUDIES))
+    p.add_argument("--out", required=True, help="directory for chunk files, the truth cache and the table")
+    p.add_argument("--quick", action="store_true", help="the small grid (about a minute on 2 cores)")
+    p.add_argument("--scheduler", default=None,
+                   help="Dask scheduler ADDRESS, or local:N for a local Dask cluster of N workers "
+                        "(default: local processes)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores; 0: inline)")
+    p.add_argument("--max-chunks", type=int, default=None, help=argparse_suppress())
+    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-report", action="store_true", help="only the table: no tables, figures, paper")
+    p.add_argument("--results", default="results")
+    p.add_argument("--figures", default="figures")
+    p.add_argument("--paper", default="paper")
+    p.set_defaults(func=cmd_sweep)
+    return p
+
+
+def argparse_suppress():
+    import argparse
+
+    return argparse.SUPPRESS
