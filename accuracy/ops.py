@@ -28,10 +28,25 @@ class ArrayOps:
         self.maximum = xp.maximum
         self.minimum = xp.minimum
         self.where = xp.where
+        self.floor = xp.floor
 
     @staticmethod
     def const(x) -> float:
         return float(x)
+
+    def to_int(self, x):
+        """Truncate a non-negative float array to int32 (an index)."""
+        return x.astype(self.xp.int32)
+
+    def clip_int(self, i, lo: int, hi: int):
+        return self.xp.clip(i, lo, hi)
+
+    def lookup(self, values, i, like):
+        """values[i] for a table of exact constants, each rounded once to like's dtype."""
+        import numpy as np
+
+        table = np.asarray([float(v) for v in values], dtype=np.float64).astype(like.dtype)
+        return self.xp.take(self.xp.asarray(table), i)
 
     def pi(self) -> float:
         import math
@@ -61,6 +76,21 @@ class MpOps:
     @staticmethod
     def where(cond, a, b):
         return a if cond else b
+
+    def floor(self, x):
+        return self.ctx.floor(x)
+
+    @staticmethod
+    def to_int(x) -> int:
+        return int(x)
+
+    @staticmethod
+    def clip_int(i, lo: int, hi: int) -> int:
+        return min(max(int(i), lo), hi)
+
+    def lookup(self, values, i, like=None):
+        """values[i], the exact table entry at the context's precision."""
+        return self.const(values[int(i)])
 
     def const(self, x):
         if isinstance(x, Fraction):

@@ -18,12 +18,20 @@ explicit registry, ``SETUPS``; a name with a parameter is written ``name:N``.
   acos about 0 (acos c = pi/2 - sum (2j)!/(4^j j!^2 (2j+1)) c^(2j+1)), and of cos and sin
   of phi (the paper's sec. 4 proposal).
 
+Trig-free setups for the paper's first open problem (``accuracy.studies.trig_free``):
+
+- ``maclaurin-half:N``: the half-angle form about c = 1, theta = 2 asin(sqrt((1-c)/2)),
+  N series terms; cos, sin of phi by N terms after halving phi to [0, pi/4].
+- ``halving:N``: N half-angle square roots from (c, s), then theta = 2^N asin(s_N).
+- ``table:N``: tables of asin (and of sin, cos) with cubic Hermite interpolation.
+
 Every setup is written once, against ``accuracy.ops``, and so also gives its own exact
 value when run in mpmath (``accuracy.truth``).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from fractions import Fraction
 from math import factorial
@@ -137,6 +145,151 @@ def maclaurin_setup(geo: Geometry, k, ops, ratio, n=8) -> Angles:
     return _from_theta(theta, k, ops, ratio, cos, sin)
 
 
+# -- trig-free setups (the paper's first open problem) ---------------------------------
+
+HALF = Fraction(1, 2)
+
+
+def _cos_sin_small(x, ops, n_terms):
+    """cos x and sin x by n_terms of their Maclaurin series (for |x| <= pi/4)."""
+    return horner(cos_series(n_terms), x * x, ops), x * horner(sin_series(n_terms), x * x, ops)
+
+
+def _double(c, s, ops):
+    """cos 2x = (c - s)(c + s), sin 2x = 2 s c: no cancellation for x in [0, pi/4]."""
+    return (c - s) * (c + s), ops.const(2) * (s * c)
+
+
+def cos_sin_reduced(phi, ops, n_terms=8):
+    """cos, sin of phi in [0, pi] without a trig call: halve to [0, pi/4] (at most twice,
+    exact power-of-two scalings), n_terms of the series, double back where halved."""
+    quarter = ops.const(Fraction(1, 4)) * ops.pi()
+    h1 = phi > quarter
+    h2 = phi > ops.const(2) * quarter
+    x = ops.where(h2, phi * ops.const(Fraction(1, 4)), ops.where(h1, phi * ops.const(HALF), phi))
+    c0, s0 = _cos_sin_small(x, ops, n_terms)
+    c1, s1 = _double(c0, s0, ops)
+    c2, s2 = _double(c1, s1, ops)
+    return ops.where(h2, c2, ops.where(h1, c1, c0)), ops.where(h2, s2, ops.where(h1, s1, s0))
+
+
+def _angles_trigfree(theta, k, ops, ratio, cos_sin):
+    phi = ratio(theta, k)
+    c, s = cos_sin(phi)
+    _, s_half = cos_sin(phi * ops.const(HALF))
+    return Angles(theta, phi, c, s, s_half)
+
+
+def maclaurin_half_setup(geo: Geometry, k, ops, ratio, n=8) -> Angles:
+    """The half-angle form about c = 1: theta = 2 asin(x), x = sqrt((1 - c)/2), by N terms
+    of the asin series; cos, sin of phi by N-term series (range-reduced): no trig call."""
+    x = ops.sqrt((ops.const(1) - geo.c) * ops.const(HALF))
+    theta = ops.const(2) * x * horner(asin_series(n), x * x, ops)
+    return _angles_trigfree(theta, k, ops, ratio, lambda p: cos_sin_reduced(p, ops, n))
+
+
+def halving_setup(geo: Geometry, k, ops, ratio, n=4) -> Angles:
+    """theta from (c, s) = (cos, sin theta) by N half-angle square roots and a short series.
+
+    First halving, choosing the form without cancellation: for c >= 0,
+    cos(theta/2) = sqrt((1 + c)/2), sin(theta/2) = s / (2 cos(theta/2)); for c < 0,
+    sin(theta/2) = sqrt((1 - c)/2), cos(theta/2) = s / (2 sin(theta/2)). Then N - 1 times
+    c' = sqrt((1 + c)/2), s' = s / (2 c'). Finally theta = 2^N asin(s_N), 8 series terms
+    (s_N <= sin(pi/2^(N+1))); cos and sin of phi range-reduced as in ``cos_sin_reduced``.
+    Costs N square roots and N divisions; no trigonometric call.
+    """
+    c, s = geo.c, geo.s
+    one, half = ops.const(1), ops.const(HALF)
+    hc = ops.sqrt((one + c) * half)
+    hs = ops.sqrt(ops.maximum((one - c) * half, 0.0))
+    pos = c >= 0
+    safe_hc = ops.where(hc > 0, hc, one)
+    safe_hs = ops.where(hs > 0, hs, one)
+    cm = ops.where(pos, hc, s / (ops.const(2) * safe_hs))
+    sm = ops.where(pos, s / (ops.const(2) * safe_hc), hs)
+    for _ in range(n - 1):
+        cm = ops.sqrt((one + cm) * half)
+        sm = sm / (ops.const(2) * cm)
+    theta = ops.const(2 ** n) * (sm * horner(asin_series(8), sm * sm, ops))
+    return _angles_trigfree(theta, k, ops, ratio, lambda p: cos_sin_reduced(p, ops, 8))
+
+
+def _exact_fraction(v) -> Fraction:
+    """An mpf as the exact dyadic rational it is (``man_exp`` drops the sign)."""
+    man, exp = v.man_exp
+    q = Fraction(int(man)) * (Fraction(2) ** int(exp))
+    return -q if v < 0 else q
+
+
+@functools.lru_cache(maxsize=None)
+def _tables(n: int):
+    """Exact (256-bit) tables for ``table:N``: asin and its derivative at y = i/N for
+    y <= 3/4, and sin, cos at x = 4i/N for x <= 3.25 (so covering [0, pi])."""
+    import mpmath
+
+    ctx = mpmath.mp.clone()
+    ctx.prec = 256
+    m_asin = int(n * Fraction(3, 4)) + 2
+    ys = [ctx.mpf(i) / n for i in range(m_asin)]
+    asin = tuple(_exact_fraction(ctx.asin(y)) for y in ys)
+    dasin = tuple(_exact_fraction(1 / ctx.sqrt(1 - y * y)) for y in ys)
+    m_trig = int(n * Fraction(13, 16)) + 2
+    xs = [4 * ctx.mpf(i) / n for i in range(m_trig)]
+    sin = tuple(_exact_fraction(ctx.sin(x)) for x in xs)
+    cos = tuple(_exact_fraction(ctx.cos(x)) for x in xs)
+    return asin, dasin, sin, cos
+
+
+def _hermite(y, inv_h, h, f, df, last, ops):
+    """Cubic Hermite interpolation of tabulated f, f' at nodes i h (inv_h = 1/h)."""
+    r = y * ops.const(inv_h)
+    i = ops.clip_int(ops.to_int(ops.floor(r)), 0, last)
+    t = r - _as_float(i, r, ops)
+    one = ops.const(1)
+    u = one - t
+    f0, f1 = ops.lookup(f, i, y), ops.lookup(f, i + 1, y)
+    d0, d1 = ops.lookup(df, i, y), ops.lookup(df, i + 1, y)
+    hh = ops.const(h)
+    return (u * u * ((one + ops.const(2) * t) * f0 + t * hh * d0)
+            + t * t * ((ops.const(3) - ops.const(2) * t) * f1 - u * hh * d1))
+
+
+def _as_float(i, like, ops):
+    if isinstance(i, int):
+        return ops.const(i)
+    return i.astype(like.dtype)
+
+
+def table_setup(geo: Geometry, k, ops, ratio, n=64) -> Angles:
+    """Table lookup with cubic Hermite interpolation, no trig call.
+
+    theta by octant reduction from (c, s): asin(s) (if s <= |c|, c > 0), pi - asin(s)
+    (s <= |c|, c < 0), pi/2 - asin(c) (otherwise), with asin tabulated with its
+    derivative at y = i/N on [0, 3/4]; sin tabulated with its derivative cos at 4i/N on
+    [0, pi], and cos p = 1 - 2 sin^2(p/2). Entries: about 0.75 N + 2 (asin) and
+    0.81 N + 2 (sin, cos) pairs.
+    """
+    asin, dasin, sin, cos = _tables(n)
+    c, s = geo.c, geo.s
+    small = s <= ops.abs(c)
+    y = ops.where(small, s, ops.abs(c))
+    a = _hermite(y, n, Fraction(1, n), asin, dasin, len(asin) - 2, ops)
+    half_pi = ops.const(HALF) * ops.pi()
+    a_c = ops.where(c < 0, -a, a)
+    theta = ops.where(small, ops.where(c < 0, ops.pi() - a, a), half_pi - a_c)
+
+    def sin_of(p):
+        return _hermite(p, Fraction(n, 4), Fraction(4, n), sin, cos, len(sin) - 2, ops)
+
+    def cos_sin(p):
+        # cos p = 1 - 2 sin^2(p/2): the tabulated sine is accurate relative to itself
+        # near 0, so |Z| stays within u of 1 for small p (a tabulated cosine would not)
+        sh = sin_of(p * ops.const(HALF))
+        return ops.const(1) - ops.const(2) * (sh * sh), sin_of(p)
+
+    return _angles_trigfree(theta, k, ops, ratio, cos_sin)
+
+
 @dataclass(frozen=True)
 class Setup:
     """An angle setup: its function, its source, and whether it takes a term count."""
@@ -153,6 +306,14 @@ SETUPS: dict[str, Setup] = {
     "atan2": Setup("atan2", atan2_setup, "Kahan; theta from both |Na x Nb| and Na.Nb", False),
     "maclaurin": Setup("maclaurin", maclaurin_setup,
                        "Hast et al. 2003, sec. 4 (proposed); series about 0", True, True, 8),
+    "maclaurin-half": Setup("maclaurin-half", maclaurin_half_setup,
+                            "Hast et al. 2003, sec. 4; acos c = 2 asin(sqrt((1-c)/2)), series about c = 1",
+                            True, True, 8),
+    "halving": Setup("halving", halving_setup,
+                     "half-angle formulas (Euler); theta = 2^N asin(sin(theta/2^N)), series", True, True, 4),
+    "table": Setup("table", table_setup,
+                   "table lookup with cubic Hermite interpolation (de Boor, A Practical Guide to Splines)",
+                   True, True, 64),
 }
 
 
