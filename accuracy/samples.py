@@ -34,3 +34,24 @@ def scanlines(n: int, theta=None, *, seed: int = 0, theta_range=(1e-3, np.pi - 1
     if grazing:
         light = _unit(np.cross(na, tangent))
     return na, nb, light, theta
+
+
+def bound_set(dtype: str, *, seed: int = 7, n_regular: int = 24, n_edge: int = 8):
+    """The fixed design the error-bound tests use: (na, nb, light, theta), float64.
+
+    ``n_regular`` scanlines with theta uniform in [0.05, pi - 0.05]; ``n_edge`` each of:
+    theta log-uniform in [1e-7, 1e-2]; theta = pi - delta, delta log-uniform over two
+    decades from 16u of the format (closer to pi the rounded normals are antipodal);
+    and a grazing light (perpendicular to Na) at random theta.
+    """
+    from .dtypes import resolve
+
+    u = resolve(dtype).unit_roundoff
+    rng = np.random.default_rng(seed)
+    lo = np.log10(16 * u)
+    delta = np.minimum(10 ** rng.uniform(lo, lo + 2, n_edge), 1.0)
+    parts = [scanlines(n_regular, seed=seed, theta_range=(0.05, np.pi - 0.05)),
+             scanlines(n_edge, 10 ** rng.uniform(-7, -2, n_edge), seed=seed + 1),
+             scanlines(n_edge, np.pi - delta, seed=seed + 2),
+             scanlines(n_edge, seed=seed + 3, grazing=True)]
+    return tuple(np.concatenate([p[i] for p in parts]) for i in range(4))

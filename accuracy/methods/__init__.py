@@ -13,8 +13,6 @@ does not.
 
 from __future__ import annotations
 
-from fractions import Fraction
-
 from ._method import ErrorBound, Method
 from .chebyshev import chebyshev
 from .demoivre import demoivre
@@ -39,38 +37,54 @@ def constant(wa, steps, *, bk, fmt):
     return bk.xp.broadcast_to(wa[..., None], wa.shape + (steps + 1,)) * 1.0
 
 
-_FLAT = {d: (8.0, 0.0) for d in ("float16", "bfloat16", "float32", "float64")}
-
+# Bounds: coef[dtype] = (a, b, c, k_max), see ErrorBound. Set from the seeded design of
+# accuracy.samples.bound_set (48 scanlines: regular, theta down to 1e-7, theta up to
+# pi - 16u, grazing light; k = 1, 16, 256, 4096; both arithmetics) at about 3x the worst
+# error seen, by the procedure in experiments/declare_bounds.py.
 METHODS: dict[str, Method] = {
     "gouraud": Method(
         "gouraud", gouraud, ("wa", "wb", "k"),
         source="Gouraud, IEEE Trans. Computers C-20(6), 1971",
         formula="I(n) = (1-t) L.Na + t L.Nb",
-        bound=ErrorBound(0.0, "rounding error ~ u, independent of k", dict(_FLAT),
-                         reason="t rounded once, two products and a sum: a few u"),
+        bound=ErrorBound(0.0, "rounding error ~ u, independent of k",
+                         {"float16": (10, 0, 0, 4096), "bfloat16": (10, 0, 0, 4096),
+                          "float32": (10, 0, 0, 4096), "float64": (15, 0, 0, 4096)},
+                         conditioning="none",
+                         reason="t rounded once, two products and a sum: a few u, no conditioning"),
         exact="gouraud", uses_setup=False, interpolates="intensity"),
     "phong": Method(
         "phong", phong, ("na", "nb", "w", "k"),
         source="Phong, CACM 18(6), 1975",
         formula="I(n) = L.N(t) / |N(t)|, N(t) = (1-t) Na + t Nb",
-        bound=ErrorBound(0.0, "rounding error ~ u, independent of k", {d: (12.0, 0.0) for d in _FLAT},
-                         reason="lerp, two dot products, sqrt, division: about 10 roundings"),
+        bound=ErrorBound(0.0, "rounding error ~ u, independent of k",
+                         {"float16": (40, 0, 8, 4096), "bfloat16": (40, 0, 5, 4096),
+                          "float32": (40, 0, 8, 4096), "float64": (80, 0, 10, 4096)},
+                         conditioning="cos_half",
+                         reason="lerp, two dot products, sqrt, division: about 10 roundings; "
+                                "|N(1/2)| = cos(theta/2) -> 0 near pi; the max over more samples "
+                                "finds worse roundings (float64 grazing light: 21u at k = 4096)"),
         exact="phong", uses_setup=False),
     "slerp": Method(
         "slerp", slerp, ("wa", "wt", "theta", "k"),
         source="Shoemake, SIGGRAPH 1985; Hast et al., WSCG 2003, eq. (14)",
         formula="I(n) = Ia cos(t theta) + It sin(t theta)",
-        bound=ErrorBound(0.0, "rounding error ~ u, independent of k", {d: (16.0, 0.0) for d in _FLAT},
-                         reason="setup (normalize, Gram-Schmidt, acos) plus cos, sin per pixel"),
+        bound=ErrorBound(0.0, "rounding error ~ u, independent of k",
+                         {"float16": (30, 0, 6, 4096), "bfloat16": (15, 0, 15, 4096),
+                          "float32": (50, 0, 1.5, 4096), "float64": (40, 0, 3, 4096)},
+                         reason="setup (normalize, Gram-Schmidt, acos) then cos, sin per pixel; "
+                                "acos(c) amplifies the rounding of c by 1/sin(theta) near 0, and "
+                                "the tangent's by 1/sin(theta) near pi"),
         exact="slerp"),
     "demoivre": Method(
         "demoivre", demoivre, ("wa", "wt", "cos_phi", "sin_phi"),
         source="Hast, Barrera & Bengtsson, WSCG 2003, eqs. (17)-(23)",
         formula="Z_n = Z_{n-1} (cos phi + i sin phi); I(n) = Ia Re Z_n + It Im Z_n",
-        bound=ErrorBound(1.0, "rounding error ~ k u (rounded |Z| != 1 drifts as (1+eta)^n)",
-                         {d: (16.0, 2.0) for d in _FLAT},
-                         reason="|rounded Z| = 1 + eta, |eta| <= u, compounds linearly; per-step "
-                                "rounding adds sqrt(k) u on average, k u at worst"),
+        bound=ErrorBound(1.0, "rounding error ~ k u (rounded |Z| = 1 + eta drifts as (1+eta)^n)",
+                         {"float16": (20, 1.5, 6, 256), "bfloat16": (15, 1.5, 10, 16),
+                          "float32": (50, 1.5, 1.5, 4096), "float64": (40, 1.5, 3, 4096)},
+                         reason="rounding cos(phi) to the format leaves |Z| = 1 + eta, |eta| <= u, "
+                                "which compounds linearly over k steps; per-step rounding adds "
+                                "sqrt(k) u on average"),
         exact="power", exact_params=_z_rotation, recurrence=True,
         claimed_cost={"mul": 6, "div": 0, "sqrt": 0, "trig": 0},
         claim_source="Hast et al. 2003, sec. 3: six multiplications, no division, square root "
@@ -80,7 +94,8 @@ METHODS: dict[str, Method] = {
         source="Ladner & Fischer, JACM 27(4), 1980; Blelloch, CMU-CS-90-190",
         formula="Z_n = prod_{j<=n} Z by an associative scan; I(n) = Ia Re Z_n + It Im Z_n",
         bound=ErrorBound(1.0, "rounding error ~ k u (each level doubles the error)",
-                         {d: (16.0, 2.0) for d in _FLAT},
+                         {"float16": (30, 1.5, 6, 4096), "bfloat16": (15, 1.5, 10, 16),
+                          "float32": (50, 1.5, 1.5, 4096), "float64": (40, 3, 3, 4096)},
                          reason="e(2m) = 2 e(m) + u along the scan tree, plus the |Z| drift"),
         exact="power", exact_params=_z_rotation, recurrence=True),
     "chebyshev": Method(
@@ -88,9 +103,12 @@ METHODS: dict[str, Method] = {
         source="Barrera, Hast & Bengtsson, IEEE TVCG 10(2), 2004",
         formula="I(n+1) = 2 cos(phi) I(n) - I(n-1)",
         bound=ErrorBound(2.0, "rounding error ~ k^2 u / theta (frequency shift u cot phi)",
-                         {d: (16.0, 1.0) for d in _FLAT},
-                         reason="Gentleman 1969: a rounding of 2cos(phi) moves the frequency by "
-                                "u cot(phi) ~ u k / theta; over k steps the phase error is k^2 u / theta"),
+                         {"float16": (15, 2, 6, 1), "bfloat16": (10, 2, 5, 1),
+                          "float32": (50, 1.5, 1.5, 256), "float64": (40, 2, 3, 4096)},
+                         growth_scale="theta",
+                         reason="Gentleman 1969: rounding 2cos(phi) moves the frequency by "
+                                "u cot(phi) ~ u k / theta; over k steps the phase error is "
+                                "k^2 u / theta. Unusable in 16-bit formats past k = 1"),
         exact="two_term", exact_params=_z_rotation, recurrence=True,
         claimed_cost={"mul": 1, "div": 0, "sqrt": 0, "trig": 0},
         claim_source="Barrera et al. 2004: one multiplication per pixel"),
@@ -98,10 +116,12 @@ METHODS: dict[str, Method] = {
         "reinsch", reinsch, ("wa", "wt", "sin_phi", "sin_half_phi"),
         source="Stoer & Bulirsch, Introduction to Numerical Analysis, sec. 2.3",
         formula="d(n+1) = d(n) + lambda I(n), I(n+1) = I(n) + d(n+1), lambda = -4 sin^2(phi/2)",
-        bound=ErrorBound(2.0, "rounding error ~ k^2 u (accumulated increments)",
-                         {d: (16.0, 0.5) for d in _FLAT},
-                         reason="the frequency is well conditioned (u tan(phi/2)), but each d(n) "
-                                "rounding is summed into every later I: k errors of size k u"),
+        bound=ErrorBound(0.5, "rounding error ~ sqrt(k) u (per-step rounding, a random walk)",
+                         {"float16": (20, 0.3, 6, 256), "bfloat16": (15, 0.3, 10, 16),
+                          "float32": (50, 0.3, 1.5, 4096), "float64": (40, 0.3, 3, 4096)},
+                         reason="the frequency is well conditioned (u tan(phi/2)) and lambda carries "
+                                "no |Z| drift, so only per-step roundings remain, summed as a "
+                                "random walk; in 16-bit formats sin^2(phi/2) underflows as k grows"),
         exact="two_term", exact_params=_z_increment, recurrence=True,
         claimed_cost={"mul": 1, "div": 0, "sqrt": 0, "trig": 0},
         claim_source="Stoer & Bulirsch sec. 2.3: one multiplication per term"),
@@ -109,14 +129,20 @@ METHODS: dict[str, Method] = {
         "singleton", singleton, ("wa", "wt", "sin_phi", "sin_half_phi"),
         source="Singleton, CACM 10(10), 1967",
         formula="c <- c - (a c + b s), s <- s - (a s - b c); a = 2 sin^2(phi/2), b = sin(phi)",
-        bound=ErrorBound(1.0, "rounding error ~ k u", {d: (16.0, 2.0) for d in _FLAT},
-                         reason="a rotation by increments: |Z| drift as in De Moivre, smaller constant"),
+        bound=ErrorBound(0.5, "rounding error ~ sqrt(k) u (per-step rounding, a random walk)",
+                         {"float16": (20, 0.3, 6, 256), "bfloat16": (15, 0.3, 10, 16),
+                          "float32": (50, 0.3, 1.5, 4096), "float64": (40, 0.3, 3, 4096)},
+                         reason="with a = 2 sin^2(phi/2) and b = sin(phi) rounded, "
+                                "|Z|^2 - 1 = -2a + a^2 + b^2 errs by about u phi^2, not u: no "
+                                "linear drift, only per-step rounding"),
         exact="power", exact_params=_z_increment, recurrence=True),
 }
 
 CONSTANT = Method(
     "constant", constant, ("wa",), source="Hast et al. 2003, sec. 4: Z = (1, 0) for theta < eps",
-    formula="I(n) = Ia", bound=ErrorBound(0.0, "exact", dict(_FLAT)), exact="constant",
+    formula="I(n) = Ia", bound=ErrorBound(0.0, "exact", {d: (4, 0, 0, 1 << 30) for d in
+                                                          ("float16", "bfloat16", "float32", "float64")},
+                                          conditioning="none"), exact="constant",
     uses_setup=False)
 
 FALLBACKS = {"constant": CONSTANT, "gouraud": METHODS["gouraud"], "phong": METHODS["phong"]}
