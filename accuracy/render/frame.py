@@ -29,8 +29,8 @@ class Lighting:
     light: tuple = (-0.45, -0.65, 0.62)   # towards the light, world coordinates; unit-ized
     shininess: float = 32.0
     ambient: float = 0.08
-    kd: float = 0.72
-    ks: float = 0.45
+    kd: float = 0.62
+    ks: float = 0.34
 
     @property
     def direction(self) -> np.ndarray:

@@ -1,0 +1,192 @@
+"""Figure 2 of Hast, Barrera & Bengtsson (WSCG 2003): a torus shaded by slerp.
+
+The paper shows one torus "shaded using slerp for both the diffuse and specular light"
+and says there is "no point in comparing shaded images" with Phong. We render the torus
+with ``accuracy.render`` by each method (the span-end normals by slerp along the edges
+for the slerp family, by lerp for Phong, lit vertices for Gouraud; then every span by
+``accuracy.shade_terms``) and measure, over covered pixels, against Phong:
+
+- max and mean |method - phong| of the diffuse term, the specular term and the final
+  image I = clamp(ambient + kd max(0, D) + ks S, 0, 1),
+- the share of pixels whose 8-bit value round(255 I) differs;
+
+against truth, on a seeded sample of pixels: |pixel - exact value of its span's method
+on the rounded inputs| (``accuracy.truth.shade_terms``, mpmath);
+
+and the render time at 512 x 512 (cold: first call, with jit compilation; warm: the
+median of repeats), per phase.
+
+Tables: ``torus_pixels.parquet`` (one covered pixel of one rendering a row),
+``torus_stats.parquet`` (one statistic a row), ``torus_truth.parquet`` (one sampled
+pixel a row), ``torus_timing.parquet`` (wall-clock, the one table that is not
+reproducible bit for bit).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import accuracy
+from accuracy import metrics, provenance, truth
+from accuracy.render import Camera, Lighting, render, torus
+from accuracy.truth import default_precision
+
+ARITHMETIC = {"jax": "jax-jit", "numpy": "numpy"}
+REFERENCE = ("phong", "float32", "jax")
+
+
+@dataclass(frozen=True)
+class TorusConfig:
+    width: int = 512
+    height: int = 512
+    major: float = 1.0
+    minor: float = 0.4
+    n_major: int = 48
+    n_minor: int = 24
+    # (method, dtype, backend): the paper's four methods, then rounding made visible
+    renders: tuple = (("demoivre", "float32", "jax"), ("phong", "float32", "jax"),
+                      ("gouraud", "float32", "jax"), ("slerp", "float32", "jax"),
+                      ("demoivre", "float16", "jax"), ("demoivre", "float16", "numpy"))
+    setup: str = "acos"
+    eps: float = 0.0
+    light: tuple = Lighting().light
+    shininess: float = Lighting().shininess
+    truth_pixels: int = 48          # sampled pixels per rendering checked against mpmath
+    timing_repeats: int = 3
+    seed: int = 0
+
+    @classmethod
+    def full(cls, **kw):
+        extra = (("demoivre", "float32", "numpy"), ("phong", "float16", "jax"),
+                 ("slerp", "float16", "jax"), ("demoivre", "bfloat16", "jax"),
+                 ("demoivre", "float64", "numpy"))
+        return cls(**{"renders": cls.renders + extra, "truth_pixels": 512, "timing_repeats": 7, **kw})
+
+    @property
+    def mesh(self):
+        return torus(self.major, self.minor, self.n_major, self.n_minor)
+
+    @property
+    def camera(self):
+        return Camera(width=self.width, height=self.height)
+
+    @property
+    def lighting(self):
+        return Lighting(light=self.light, shininess=self.shininess)
+
+
+def _render(cfg, method, dtype, backend):
+    return render(cfg.mesh, cfg.camera, method=method, dtype=dtype, backend=backend, setup=cfg.setup,
+                  eps=cfg.eps, lighting=cfg.lighting)
+
+
+def _truth_rows(cfg, frame, rng):
+    ys, xs = np.nonzero(frame.covered)
+    pick = np.sort(rng.choice(ys.size, min(cfg.truth_pixels, ys.size), replace=False))
+    rows = []
+    for y, x in zip(ys[pick], xs[pick]):
+        s, n = frame.span[y, x], frame.sample[y, x]
+        for call in frame.calls:
+            kw = call.kwargs(dtype=frame.dtype, setup=cfg.setup, eps=cfg.eps)
+            d, sp = truth.shade_terms(call.method, call.na[s], call.nb[s], call.light, int(call.k[s]), **kw)
+            exact = {call.terms[0]: d[n]}
+            if len(call.terms) > 1:
+                exact[call.terms[1]] = sp[n]
+            for term, value in exact.items():
+                got = float(getattr(frame, term)[y, x])
+                rows.append(dict(method=frame.method, dtype=frame.dtype, arithmetic=ARITHMETIC[frame.backend],
+                                 x=int(x), y=int(y), k=int(call.k[s]), n=int(n), term=term, value=got,
+                                 exact=float(value), abs_error=abs(got - float(value)),
+                                 ulps=int(metrics.ulps(np.asarray(got).astype(accuracy.FORMATS[frame.dtype].np_dtype),
+                                                       float(value), frame.dtype))))
+    return rows
+
+
+def run(cfg: TorusConfig, out: Path, progress=None) -> dict:
+    rng = np.random.default_rng(cfg.seed)
+    frames, pixels, stats, truth_rows, timing = {}, [], [], [], []
+    bar = progress(total=len(cfg.renders) * 2, desc="torus") if progress else None
+    for method, dtype, backend in cfg.renders:
+        # cold: the first render of this configuration in the process, jit compilation included
+        t = time.perf_counter()
+        f = _render(cfg, method, dtype, backend)
+        cold = time.perf_counter() - t
+        warm = []
+        for _ in range(cfg.timing_repeats):
+            t = time.perf_counter()
+            g = _render(cfg, method, dtype, backend)
+            warm.append((time.perf_counter() - t, g.timings))
+        total, phases = sorted(warm, key=lambda w: w[0])[len(warm) // 2]
+        ar = ARITHMETIC[backend]
+        base = dict(method=method, dtype=dtype, arithmetic=ar, width=cfg.width, height=cfg.height)
+        timing.append(dict(base, phase="total", run="cold", seconds=cold))
+        timing.append(dict(base, phase="total", run="warm (median)", seconds=total))
+        for ph, sec in phases.items():
+            if ph != "total":
+                timing.append(dict(base, phase=ph, run="warm (median)", seconds=sec))
+        frames[method, dtype, backend] = f
+        ys, xs = np.nonzero(f.covered)
+        pixels.append(pd.DataFrame(dict(method=method, dtype=dtype, arithmetic=ar, x=xs.astype(np.int32),
+                                        y=ys.astype(np.int32), diffuse=f.diffuse[ys, xs],
+                                        specular=f.specular[ys, xs], intensity=f.intensity[ys, xs],
+                                        grey=f.grey[ys, xs].astype(np.int16))))
+        stats.append(dict(base, term="scene", metric="covered pixels", value=float(f.covered.sum())))
+        stats.append(dict(base, term="scene", metric="spans", value=float(f.spans.count)))
+        stats.append(dict(base, term="scene", metric="triangles", value=float(len(cfg.mesh.triangles))))
+        if bar:
+            bar.update()
+        truth_rows += _truth_rows(cfg, f, rng)
+        if bar:
+            bar.update()
+    if bar:
+        bar.close()
+    ref = frames[REFERENCE]
+    for (method, dtype, backend), f in frames.items():
+        base = dict(method=method, dtype=dtype, arithmetic=ARITHMETIC[backend], width=cfg.width,
+                    height=cfg.height)
+        both = f.covered & ref.covered
+        for term in ("diffuse", "specular", "intensity"):
+            d = np.abs(getattr(f, term)[both] - getattr(ref, term)[both])
+            name = "image" if term == "intensity" else term
+            stats.append(dict(base, term=name, metric="max |x - phong|", value=float(d.max())))
+            stats.append(dict(base, term=name, metric="mean |x - phong|", value=float(d.mean())))
+        changed = f.grey[both] != ref.grey[both]
+        stats.append(dict(base, term="image", metric="share of 8-bit values != phong", value=float(changed.mean())))
+        stats.append(dict(base, term="image", metric="max 8-bit levels from phong",
+                          value=float(np.abs(f.grey[both].astype(int) - ref.grey[both].astype(int)).max())))
+    prov = dict(experiment="torus", seed=cfg.seed, width=cfg.width, height=cfg.height,
+                mesh=f"torus R={cfg.major} r={cfg.minor} {cfg.n_major}x{cfg.n_minor}",
+                reference="/".join(REFERENCE), config=dataclasses.asdict(cfg),
+                truth_prec_by_dtype={d: default_precision(accuracy.FORMATS[d]) for _, d, _ in cfg.renders},
+                arithmetics={"jax-jit": "XLA jit on the CPU: fused multiply-adds",
+                             "numpy": "every operation rounded"})
+    res = Path(out) / "results"
+    return {
+        "pixels": provenance.write_table(pd.concat(pixels, ignore_index=True), res / "torus_pixels.parquet", **prov),
+        "stats": provenance.write_table(pd.DataFrame(stats), res / "torus_stats.parquet", **prov),
+        "truth": provenance.write_table(pd.DataFrame(truth_rows), res / "torus_truth.parquet", **prov),
+        "timing": provenance.write_table(pd.DataFrame(timing), res / "torus_timing.parquet", **prov),
+    }
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="torus", description="Reproduce Figure 2 (a torus shaded by slerp).")
+    p.add_argument("--out", default=".", help="writes OUT/results/torus_*.parquet")
+    p.add_argument("--full", action="store_true", help="more renderings, more pixels against truth")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    cfg = (TorusConfig.full if args.full else TorusConfig)(seed=args.seed)
+    for name, path in run(cfg, Path(args.out)).items():
+        print(f"{name}: {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
