@@ -21,7 +21,6 @@ import contextlib
 import importlib
 import multiprocessing
 import os
-import time
 from pathlib import Path
 
 from . import store
@@ -123,7 +122,6 @@ def run(study: str, out, *, quick: bool = False, scheduler: str | None = None, w
     bar = _progress(len(chunks), len(chunks) - len([c for c in chunks if c.id not in done]), study, progress)
     cache_root = str(out / "truth")
     failures = []
-    t0 = time.perf_counter()
     if todo:
         with executor(scheduler, workers, processes) as ex:
             futures = {ex.submit(run_task, mod.__name__, c.params, cache_root): c for c in todo}
@@ -145,8 +143,6 @@ def run(study: str, out, *, quick: bool = False, scheduler: str | None = None, w
     if max_chunks is not None and store.done_ids(out) < {c.id for c in chunks}:
         return None
     table = store.read_chunks(out, [c.id for c in chunks])
-    meta = {"study": study, "quick": quick, "chunks": len(chunks), "scheduler": scheduler or "processes",
-            "git_commit": store.git_commit(), "versions": store.versions(),
-            "seconds_this_run": round(time.perf_counter() - t0, 1)}
+    meta = {"sweep": {"study": study, "quick": quick, "chunks": len(chunks)}}
     store.write_atomic(table, store.results_path(out, mod.NAME), meta)
     return table

@@ -1,0 +1,14 @@
+"""The studies: each a module with its sweep grid, chunk function and report.
+
+- ``drift``: rounding error against truth as k grows, per recurrence, format and
+  arithmetic; the growth exponent; the Z-rounding / per-step decomposition; remedies.
+- ``small_angle``: setup and scanline error for theta from 1e-7 to pi; the best eps
+  for each small-angle fallback; the tangent's conditioning near pi.
+- ``trig_free``: per-scanline setups without acos, sin, cos (the paper's first open
+  problem): cost against worst error, a Pareto front.
+
+A study module provides ``NAME``, ``grid(quick) -> accuracy.sweep.Grid``,
+``run_chunk(params, cache) -> DataFrame`` (tidy rows: one measurement a row) and
+``report(table, results_dir, figures_dir, paper_dir, quick) -> [paths]``, which reads
+the table only and never computes ground truth.
+"""

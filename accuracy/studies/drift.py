@@ -1,0 +1,413 @@
+"""Drift: the rounding error of each recurrence against truth as k grows.
+
+For seeded random scanlines with sin(theta) >= 0.05 (the range the declared bounds
+cover) and every method, format and arithmetic, the error of the computed intensities
+against ``accuracy.truth.shade`` of the same method (rounding error only, MATH.md
+sec. 3): max and RMS, absolute and in ULPs, per scanline; the modulus drift
+max_n ||Z_n| - 1| of the Z-methods; and, in numpy arithmetic, the decomposition of
+the error into
+
+- the Z part: the exact recurrence run on the rounded Z (and rounded Ia, It, first
+  step), against truth - what rounding Z itself costs, ~ k |eta|;
+- the step part: the computed values against that exact recurrence - the per-step
+  rounding.
+
+Remedies (``accuracy.studies.remedies``): renormalize Z every m pixels, recompute it
+every m pixels, a compensated product. The report fits the growth exponent of the max
+error in k (bootstrap CI over scanlines) and finds, per method, the largest k at which
+the error stays within one 8-bit grey level (1/255) and within 2x direct slerp.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .. import shade
+from ..dtypes import resolve as resolve_dtype
+from ..methods import METHODS
+from ..samples import scanlines
+from ..sweep.grid import Block, Grid
+from . import _pipeline, remedies
+from ._measure import per_scanline, truth_prec
+
+NAME = "drift"
+THETA_RANGE = (0.05, float(np.pi) - 0.05)
+Z_METHODS = ("demoivre", "demoivre-prefix", "singleton")
+DECOMPOSED = ("demoivre", "singleton", "chebyshev", "reinsch")
+GREY = 1.0 / 255.0
+
+
+def grid(quick: bool = False) -> Grid:
+    if quick:
+        kgroups, dtypes, n, seeds = [[16, 64, 256, 1024, 4096]], ["float32", "float16"], 8, [0]
+    else:
+        ks = [16 * 2 ** j for j in range(13)]              # 16 .. 65536
+        kgroups = [ks[:7], ks[7:9], ks[9:10], ks[10:11], ks[11:12], ks[12:]]
+        dtypes, n, seeds = ["float16", "bfloat16", "float32", "float64"], 24, [0, 1]
+    arith = ["numpy", "jax"]
+    main = Block("methods", {"variant": list(METHODS), "dtype": dtypes, "ks": kgroups, "seed": seeds,
+                             "arithmetic": arith},
+                 chunk_by=("variant", "dtype", "ks", "seed"), fixed={"scanlines": n})
+    rem = Block("remedies", {"variant": list(remedies.REMEDIES), "dtype": dtypes, "ks": kgroups, "seed": seeds,
+                             "arithmetic": arith},
+                chunk_by=("variant", "dtype", "ks", "seed"), fixed={"scanlines": n})
+    return Grid(NAME, (main, rem))
+
+
+def chunk_cost(params) -> float:
+    return float(sum(params["ks"])) * (3.0 if params["variant"] in DECOMPOSED else 1.0)
+
+
+def inputs(params):
+    """The chunk's scanlines: seeded, theta uniform in THETA_RANGE (float64); the same
+    scanlines at every k."""
+    na, nb, light, theta = scanlines(params["scanlines"], seed=params["seed"], theta_range=THETA_RANGE)
+    return na, nb, light, theta
+
+
+def _exact_rounded(variant, f, k, dtype, prec):
+    """The exact recurrence on the rounded coefficients (numpy arithmetic's values)."""
+    from ..truth import context
+
+    fmt = resolve_dtype(dtype)
+    ctx = context(prec)
+    T = lambda a: a.astype(fmt.np_dtype)  # noqa: E731  (one rounding, as numpy does)
+    wa, wt, c, s, sh = (T(f[x]) for x in ("wa", "wt", "cos_phi", "sin_phi", "sin_half_phi"))
+    with np.errstate(all="ignore"):
+        if variant == "singleton":
+            a_inc = T(2.0 * T(sh * sh))
+        elif variant == "chebyshev":
+            x1 = T(T(wa * c) + T(wt * s))
+        elif variant == "reinsch":
+            lam = T(-4.0 * T(sh * sh))
+            d1 = T(T(wa * T(0.5 * lam)) + T(wt * s))
+            x1 = T(wa + d1)
+    out = np.zeros((len(wa), k + 1))
+    for i in range(len(wa)):
+        a0, t0 = ctx.mpf(float(wa[i])), ctx.mpf(float(wt[i]))
+        if variant in ("demoivre", "singleton"):
+            if variant == "demoivre":
+                pr, qi = ctx.mpf(float(c[i])), ctx.mpf(float(s[i]))
+            else:
+                pr, qi = 1 - ctx.mpf(float(a_inc[i])), ctx.mpf(float(s[i]))
+            r, al = ctx.hypot(pr, qi), ctx.atan2(qi, pr)
+            for n in range(k + 1):
+                cn, sn = ctx.cos_sin(n * al)
+                out[i, n] = float(r ** n * (a0 * cn + t0 * sn))
+        else:
+            C = ctx.mpf(float(c[i])) if variant == "chebyshev" else 1 + ctx.mpf(float(lam[i])) / 2
+            x1m = ctx.mpf(float(x1[i]))
+            if variant == "chebyshev":
+                out[i] = _two_term(ctx, C, a0, x1m, k)
+            else:   # Reinsch carries (d, I): from n = 1 its virtual I(0) is I(1) - d(1), not Ia
+                out[i] = _two_term(ctx, C, x1m - ctx.mpf(float(d1[i])), x1m, k)
+                out[i, 0] = float(a0)
+    return out
+
+
+def _two_term(ctx, C, x0, x1, k):
+    """x(n) of x(n+1) = 2C x(n) - x(n-1), exactly; |C| >= 1 happens when cos(phi) rounds to 1."""
+    if -1 < C < 1:
+        a = ctx.acos(C)
+        b = (x1 - x0 * C) / ctx.sin(a)
+        return [float(x0 * c + b * s) for c, s in (ctx.cos_sin(n * a) for n in range(k + 1))]
+    if C * C == 1:
+        return [float((x0 + n * (x1 / C - x0)) * C ** n) for n in range(k + 1)]
+    d = ctx.sqrt(C * C - 1)
+    r1, r2 = C + d, C - d
+    a = (x1 - x0 * r2) / (r1 - r2)
+    return [float(a * r1 ** n + (x0 - a) * r2 ** n) for n in range(k + 1)]
+
+
+def run_chunk(params, cache) -> pd.DataFrame:
+    variant, dtype = params["variant"], params["dtype"]
+    ks = [int(k) for k in params["ks"]]
+    na, nb, light, theta = inputs(params)
+    s = len(theta)
+    if variant in remedies.VARIANTS:
+        kernel, exact_method, cost = remedies.VARIANTS[variant]
+    else:
+        kernel, exact_method, cost = None, variant, "registered method (opcount)"
+    prec = truth_prec(dtype)
+    truths = {k: cache.shade(exact_method, na, nb, light, k, dtype=dtype, prec=prec) for k in ks}
+    # every k in one call: k per scanline (one compiled kernel for the chunk)
+    rep = lambda a: np.tile(a, (len(ks), 1))  # noqa: E731
+    kk = np.repeat(np.asarray(ks, np.int64), s)
+    rows = []
+
+    def add(arith, k, metric, values):
+        for i, v in enumerate(np.asarray(values, np.float64)):
+            rows.append((arith, k, i, float(theta[i]), metric, float(v)))
+
+    for arith in params["arithmetic"]:
+        if kernel is not None:
+            got_all, re_all, im_all = _pipeline.shade_kernel(kernel, rep(na), rep(nb), rep(light), kk,
+                                                             dtype=dtype, backend=arith)
+        else:
+            got_all = shade(variant, rep(na), rep(nb), rep(light), kk, dtype=dtype, backend=arith)
+            re_all = im_all = None
+        for j, k in enumerate(ks):
+            sl = slice(j * s, (j + 1) * s)
+            got, truth = got_all[sl, : k + 1], truths[k]
+            for metric, vals in per_scanline(got, truth, dtype).items():
+                add(arith, k, metric, vals)
+            if re_all is not None and (variant in Z_METHODS or exact_method == "demoivre"):
+                re, im = re_all[sl, : k + 1], im_all[sl, : k + 1]
+                with np.errstate(all="ignore"):
+                    mod = np.abs(np.hypot(re.astype(np.float64), im.astype(np.float64)) - 1.0).max(axis=-1)
+                add(arith, k, "modulus_drift", np.where(np.isfinite(mod), mod, np.inf))
+            if arith == "numpy" and variant in DECOMPOSED:
+                f = _pipeline.fields(na, nb, light, k, dtype=dtype, backend="numpy")
+                ex = _exact_rounded(variant, f, k, dtype, prec)
+                with np.errstate(invalid="ignore", over="ignore"):
+                    st = np.abs(got.astype(np.float64) - ex)
+                add(arith, k, "z_part", np.abs(ex - truth).max(axis=-1))
+                add(arith, k, "step_part", np.where(np.isfinite(st), st, np.inf).max(axis=-1))
+    df = pd.DataFrame(rows, columns=["arithmetic", "k", "scanline", "theta", "metric", "value"])
+    df.insert(0, "variant", variant)
+    df.insert(1, "method", exact_method)
+    df.insert(2, "dtype", dtype)
+    df.insert(3, "setup", "acos")
+    df["seed"] = int(params["seed"])
+    df["scanlines"] = int(params["scanlines"])
+    df["truth_prec"] = prec
+    df["unit_roundoff"] = resolve_dtype(dtype).unit_roundoff
+    df["cost_note"] = cost
+    return df
+
+
+# -- report ---------------------------------------------------------------------------
+
+def summarize(table: pd.DataFrame) -> pd.DataFrame:
+    """Per (variant, dtype, arithmetic, k): max over scanlines (RMS pooled) of each metric."""
+    keys = ["variant", "method", "dtype", "arithmetic", "k"]
+    t = table
+    g = t.groupby(keys + ["metric"], sort=True)["value"]
+    mx = g.max().unstack("metric")
+    rms = t[t.metric.str.startswith("rms")].assign(sq=lambda d: d.value ** 2) \
+        .groupby(keys + ["metric"])["sq"].mean().pow(0.5).unstack("metric")
+    for c in rms.columns:
+        mx[c] = rms[c]
+    mx = mx.reset_index()
+    u = t.groupby("dtype")["unit_roundoff"].first()
+    mx["max_abs_over_u"] = mx["max_abs"] / mx["dtype"].map(u)
+    return mx
+
+
+def exponents(table: pd.DataFrame) -> pd.DataFrame:
+    from ._report import fit_exponent
+
+    out = []
+    t = table[table.metric == "max_abs"]
+    for (variant, dtype, arith), g in t.groupby(["variant", "dtype", "arithmetic"], sort=True):
+        u = float(g["unit_roundoff"].iloc[0])
+        piv = g.groupby(["k", "seed", "scanline"])["value"].first().unstack(["seed", "scanline"]).sort_index()
+        gexp, lo, hi, npts = fit_exponent(piv.index.values, piv.values, floor=0.0)
+        declared = METHODS[variant].bound.growth if variant in METHODS else np.nan
+        out.append({"variant": variant, "dtype": dtype, "arithmetic": arith, "exponent": gexp,
+                    "ci_lo": lo, "ci_hi": hi, "points": npts, "declared_growth": declared,
+                    "k_min": int(piv.index.min()), "k_max": int(piv.index.max()),
+                    "scanlines": piv.shape[1], "u": u})
+    return pd.DataFrame(out)
+
+
+def k_limits(summary: pd.DataFrame) -> pd.DataFrame:
+    """Largest k of the grid at which max error <= 1/255 (and <= 2x slerp) at every k up to it."""
+    out = []
+    slerp = summary[summary.variant == "slerp"].set_index(["dtype", "arithmetic", "k"])["max_abs"]
+    for (variant, dtype, arith), g in summary.groupby(["variant", "dtype", "arithmetic"], sort=True):
+        g = g.sort_values("k")
+        ks = g["k"].values
+        e = g["max_abs"].values
+        ref = np.array([slerp.get((dtype, arith, kk), np.nan) for kk in ks])
+
+        def largest(ok):
+            if not ok[0]:
+                return 0
+            bad = np.flatnonzero(~ok)
+            return int(ks[bad[0] - 1]) if len(bad) else int(ks[-1])
+
+        out.append({"variant": variant, "dtype": dtype, "arithmetic": arith,
+                    "k_within_grey": largest(e <= GREY),
+                    "k_within_2x_slerp": largest(e <= 2 * ref),
+                    "grid_k_max": int(ks[-1])})
+    return pd.DataFrame(out)
+
+
+def bound_check(table: pd.DataFrame) -> pd.DataFrame:
+    """Per (method, dtype, arithmetic, k <= k_max): the largest ratio over scanlines of the
+    measured max error to the declared ``ErrorBound`` at that scanline's theta."""
+    t = table[(table.metric == "max_abs") & table.variant.isin(list(METHODS))]
+    rows = []
+    for (m, dt, arith, k), g in t.groupby(["variant", "dtype", "arithmetic", "k"], sort=True):
+        bound = METHODS[m].bound
+        if int(k) > bound.k_max(dt):
+            continue
+        b = np.asarray(bound(dt, int(k), g.theta.values), np.float64)
+        ratio = g.value.values / b
+        i = int(np.argmax(ratio))
+        rows.append({"method": m, "dtype": dt, "arithmetic": arith, "k": int(k), "max_abs": g.value.max(),
+                     "worst_ratio": float(ratio[i]), "at_theta": float(g.theta.values[i]),
+                     "bound_there": float(b[i]), "k_max": bound.k_max(dt)})
+    return pd.DataFrame(rows)
+
+
+def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures", paper_dir="paper",
+           quick=False) -> list:
+    from pathlib import Path
+
+    from ._report import figure, markdown, provenance_line, save, write_csv_and_parquet
+
+    tag = "quick" if quick else "full"
+    paths = []
+    summ = summarize(table)
+    expo = exponents(table)
+    lim = k_limits(summ)
+    bnd = bound_check(table)
+    for name, df in (("summary", summ), ("exponents", expo), ("k_limits", lim), ("bounds", bnd)):
+        paths += write_csv_and_parquet(df, results_dir, f"drift_{name}_{tag}", study="drift", grid=tag)
+    note = f"drift, {tag} grid; {provenance_line(table)}"
+
+    # error against k, per dtype, registered methods
+    dts = [d for d in ("float16", "bfloat16", "float32", "float64") if d in set(summ.dtype)]
+    plt, path = figure(figures_dir, "drift_error_vs_k")
+    fig, axes = plt.subplots(2, len(dts), figsize=(4.2 * len(dts), 7), squeeze=False)
+    for j, dt in enumerate(dts):
+        for i, arith in enumerate(("numpy", "jax")):
+            ax = axes[i, j]
+            for v in [m for m in METHODS]:
+                g = summ[(summ.variant == v) & (summ.dtype == dt) & (summ.arithmetic == arith)].sort_values("k")
+                if len(g):
+                    ax.loglog(g.k, g.max_abs, "o-", ms=3, label=v)
+            ax.axhline(GREY, color="k", ls=":", lw=0.8)
+            ax.set_title(f"{dt}, {arith} arithmetic", fontsize=9)
+            ax.set_xlabel("k")
+            ax.set_ylabel("max |I - truth|")
+    axes[0, 0].legend(fontsize=6)
+    paths.append(save(plt, fig, path, note + "; dotted: one 8-bit grey level"))
+
+    # decomposition and remedies (numpy arithmetic)
+    plt, path = figure(figures_dir, "drift_decomposition")
+    dec = [v for v in DECOMPOSED if v in set(summ.variant)]
+    fig, axes = plt.subplots(len(dts), len(dec), figsize=(3.4 * len(dec), 3 * len(dts)), squeeze=False)
+    for i, dt in enumerate(dts):
+        for j, v in enumerate(dec):
+            ax = axes[i, j]
+            g = summ[(summ.variant == v) & (summ.dtype == dt) & (summ.arithmetic == "numpy")].sort_values("k")
+            for col, lab in (("max_abs", "total"), ("z_part", "rounding Z / coefficients"),
+                             ("step_part", "per-step rounding")):
+                if col in g:
+                    ax.loglog(g.k, g[col], "o-", ms=3, label=lab)
+            ax.set_title(f"{v}, {dt}", fontsize=9)
+            ax.set_xlabel("k")
+    axes[0, 0].legend(fontsize=6)
+    paths.append(save(plt, fig, path, note + "; numpy arithmetic"))
+
+    plt, path = figure(figures_dir, "drift_remedies")
+    fig, axes = plt.subplots(1, len(dts), figsize=(4.2 * len(dts), 3.6), squeeze=False)
+    for j, dt in enumerate(dts):
+        ax = axes[0, j]
+        for v in ("demoivre", "slerp") + tuple(remedies.REMEDIES):
+            g = summ[(summ.variant == v) & (summ.dtype == dt) & (summ.arithmetic == "numpy")].sort_values("k")
+            if len(g):
+                ax.loglog(g.k, g.max_abs, "o-", ms=3, label=v)
+        ax.axhline(GREY, color="k", ls=":", lw=0.8)
+        ax.set_title(f"De Moivre remedies, {dt}", fontsize=9)
+        ax.set_xlabel("k")
+    axes[0, 0].legend(fontsize=6)
+    paths.append(save(plt, fig, path, note + "; numpy arithmetic"))
+
+    plt, path = figure(figures_dir, "drift_modulus")
+    fig, axes = plt.subplots(1, len(dts), figsize=(4.2 * len(dts), 3.6), squeeze=False)
+    for j, dt in enumerate(dts):
+        ax = axes[0, j]
+        for v in Z_METHODS + tuple(remedies.REMEDIES):
+            g = summ[(summ.variant == v) & (summ.dtype == dt) & (summ.arithmetic == "numpy")].sort_values("k")
+            if len(g) and "modulus_drift" in g and g.modulus_drift.notna().any():
+                ax.loglog(g.k, g.modulus_drift, "o-", ms=3, label=v)
+        ax.set_title(f"max | |Z_n| - 1 |, {dt}", fontsize=9)
+        ax.set_xlabel("k")
+    axes[0, 0].legend(fontsize=6)
+    paths.append(save(plt, fig, path, note + "; numpy arithmetic"))
+
+    # the paper section
+    md = [f"# Drift in the recurrences\n",
+          f"_Generated by `accuracy sweep drift{' --quick' if quick else ''}` from the results "
+          f"tables (`results/drift_*_{tag}.csv`); every number below is read from them. {note}._\n",
+          "Rounding error against the exact value of the same method (mpmath, same rounded inputs, "
+          "same setup), for random scanlines with sin(theta) >= 0.05, light uniform on the sphere, "
+          f"k from {int(summ.k.min())} to {int(summ.k.max())}.\n",
+          "## Growth exponents\n",
+          "Least-squares slope of log2(max error over scanlines) against log2 k, with a 95% bootstrap "
+          "interval over scanlines.\n",
+          markdown(expo, ["variant", "dtype", "arithmetic", "exponent", "ci_lo", "ci_hi", "declared_growth"]),
+          "\n## How far each method can go\n",
+          "Largest k in the grid at which the max error stays within one 8-bit grey level (1/255) at "
+          "every k up to it, and within 2x the error of direct slerp (0: not even at the smallest k).\n",
+          markdown(lim[lim.dtype.isin(["float32", "float16"])],
+                   ["variant", "dtype", "arithmetic", "k_within_grey", "k_within_2x_slerp", "grid_k_max"]),
+          "\n## Where the error comes from\n",
+          "Numpy arithmetic. `z_part`: the exact recurrence on the rounded Z (or rounded coefficients), "
+          "against truth; `step_part`: the computed values against that exact recurrence.\n"]
+    kmax = int(summ.k.max())
+    dec_t = summ[(summ.arithmetic == "numpy") & summ.variant.isin(DECOMPOSED) & (summ.k == kmax)]
+    md.append(markdown(dec_t, ["variant", "dtype", "k", "max_abs", "z_part", "step_part"]))
+    md.append("\n## Remedies (De Moivre)\n")
+    rem_t = summ[(summ.arithmetic == "numpy") & summ.variant.isin(("demoivre",) + tuple(remedies.REMEDIES))
+                 & (summ.k == kmax)]
+    md.append(markdown(rem_t, ["variant", "dtype", "k", "max_abs", "rms_abs", "modulus_drift", "max_abs_over_u"]))
+    md.append("\nPer-pixel costs: " + "; ".join(f"`{v}`: {remedies.VARIANTS[v][2]}" for v in remedies.REMEDIES))
+    worst = bnd.sort_values("worst_ratio", ascending=False).head(10)
+    md.append("\n## Declared bounds against the measurement\n")
+    md.append("Largest ratios, over scanlines, of the measured max error to the bound declared in "
+              "`accuracy.methods` at the scanline's theta, for k <= the declared k_max (a ratio over 1 "
+              "means the declaration does not hold on this grid).\n")
+    md.append(markdown(worst, ["method", "dtype", "arithmetic", "k", "max_abs", "worst_ratio", "at_theta",
+                               "bound_there", "k_max"]))
+    md.append("\n![error against k](../figures/drift_error_vs_k.png)\n"
+              "![decomposition](../figures/drift_decomposition.png)\n"
+              "![remedies](../figures/drift_remedies.png)\n![modulus](../figures/drift_modulus.png)\n")
+    md.insert(3, conclusions(expo, lim, summ))
+    Path(paper_dir).mkdir(parents=True, exist_ok=True)
+    p = Path(paper_dir) / "drift.md"
+    p.write_text("\n".join(md))
+    paths.append(p)
+    return paths
+
+
+def conclusions(expo, lim, summ) -> str:
+    from ._report import fmt_num
+
+    lines = ["## Conclusions in numbers\n"]
+    e = expo[(expo.arithmetic == "numpy")].set_index(["variant", "dtype"])
+    for v in ("demoivre", "demoivre-prefix", "singleton", "chebyshev", "reinsch"):
+        parts = []
+        for dt in ("float32", "float16"):
+            if (v, dt) in e.index:
+                r = e.loc[(v, dt)]
+                parts.append(f"{dt} {fmt_num(r.exponent)} [{fmt_num(r.ci_lo)}, {fmt_num(r.ci_hi)}]")
+        if parts:
+            lines.append(f"- `{v}`: max error grows like k^g with g = " + ", ".join(parts)
+                         + f" (declared {fmt_num(METHODS[v].bound.growth)}).")
+    l32 = lim[(lim.dtype == "float32") & (lim.arithmetic == "numpy")].set_index("variant")
+    if "demoivre" in l32.index:
+        lines.append(f"- In float32 De Moivre stays within one grey level up to k = "
+                     f"{l32.loc['demoivre', 'k_within_grey']} (grid max {l32.loc['demoivre', 'grid_k_max']}), "
+                     f"and within 2x slerp up to k = {l32.loc['demoivre', 'k_within_2x_slerp']}; Chebyshev to "
+                     f"k = {l32.loc['chebyshev', 'k_within_grey']} and "
+                     f"{l32.loc['chebyshev', 'k_within_2x_slerp']}.")
+    l16 = lim[(lim.dtype == "float16") & (lim.arithmetic == "numpy")].set_index("variant")
+    if "demoivre" in l16.index:
+        lines.append(f"- In float16 De Moivre stays within one grey level only up to k = "
+                     f"{l16.loc['demoivre', 'k_within_grey']}; slerp itself to k = {l16.loc['slerp', 'k_within_grey']}.")
+    kmax = int(summ.k.max())
+    s = summ[(summ.arithmetic == "numpy") & (summ.k == kmax) & (summ.dtype == "float32")].set_index("variant")
+    if "demoivre" in s.index and "z_part" in s:
+        lines.append(f"- At k = {kmax}, float32: De Moivre's error {fmt_num(s.loc['demoivre', 'max_abs'])} "
+                     f"splits into {fmt_num(s.loc['demoivre', 'z_part'])} from rounding Z and "
+                     f"{fmt_num(s.loc['demoivre', 'step_part'])} from the per-step rounding.")
+        rem = [v for v in remedies.REMEDIES if v in s.index]
+        lines.append("- Remedies at that k (float32 max error): " + ", ".join(
+            f"`{v}` {fmt_num(s.loc[v, 'max_abs'])}" for v in rem) + ".")
+    return "\n".join(lines) + "\n"
