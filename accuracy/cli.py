@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-EXTENSIONS = ("accuracy.sweep.cli",)
+EXTENSIONS = ("accuracy.sweep.cli", "accuracy.reproduce", "accuracy.bench")
 
 
 def _vector(text: str):

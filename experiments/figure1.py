@@ -84,6 +84,27 @@ def _normal_curves(curve, na, nb, k):
     return np.stack([truth.ideal(curve, na, nb, eye[i], k) for i in range(3)], -1)
 
 
+def _crossovers(gaps, gap_row):
+    """Per dtype and arithmetic: the sweep theta where De Moivre's rounding error overtakes
+    the model gap (log-log interpolation between the two bracketing sweep points)."""
+    df = pd.DataFrame([g for g in gaps if g["over"] == "sweep"])
+    model = df[df.metric == "max |phong - slerp|"].set_index("theta_deg").value.sort_index()
+    rnd = df[df.metric == "max |demoivre - exact demoivre|"]
+    for (dt, ar), g in rnd.groupby(["dtype", "arithmetic"], sort=False):
+        r = g.set_index("theta_deg").value.reindex(model.index)
+        above = (model > r).to_numpy()
+        th = model.index.to_numpy()
+        cross = np.nan
+        for i in range(len(th) - 1):
+            if not above[i] and above[i + 1]:
+                f0 = np.log(model.iloc[i] / r.iloc[i])
+                f1 = np.log(model.iloc[i + 1] / r.iloc[i + 1])
+                w = f0 / (f0 - f1)
+                cross = float(np.exp((1 - w) * np.log(th[i]) + w * np.log(th[i + 1])))
+        gap_row(cross, "crossover theta_deg", float(np.interp(np.log(cross), np.log(th), r.to_numpy()))
+                if np.isfinite(cross) else np.nan, "demoivre", dt, ar, "sweep crossover")
+
+
 def run(cfg: Figure1Config, out: Path, progress=None) -> dict:
     """Measure everything above; write the two tables under ``out``; return their paths."""
     from accuracy.ops import ArrayOps
@@ -166,6 +187,12 @@ def run(cfg: Figure1Config, out: Path, progress=None) -> dict:
             bar.update()
     if bar:
         bar.close()
+    # the edge angle below which Phong and slerp agree within half an 8-bit level for every
+    # light, from the analytic all-light gap theta^3 sqrt(3)/108
+    half = 0.5 / 255
+    gap_row(float(np.degrees((half * 108 / np.sqrt(3)) ** (1 / 3))), "theta_deg at half a grey level",
+            half, "slerp", "exact", "analytic", "all lights")
+    _crossovers(gaps, gap_row)
     prov = dict(experiment="figure1", seed=cfg.seed, k=cfg.k, lights=cfg.lights,
                 truth_prec=default_precision(accuracy.FORMATS["float64"]),
                 truth_prec_by_dtype={d: default_precision(accuracy.FORMATS[d]) for d in cfg.dtypes},

@@ -11,7 +11,8 @@ for the slerp family, by lerp for Phong, lit vertices for Gouraud; then every sp
 - the share of pixels whose 8-bit value round(255 I) differs;
 
 against truth, on a seeded sample of pixels: |pixel - exact value of its span's method
-on the rounded inputs| (``accuracy.truth.shade_terms``, mpmath);
+on the rounded inputs| (``accuracy.truth.shade_terms``, mpmath), beside the method's
+declared bound (``accuracy.METHODS[m].bound``; times the shininess for specular);
 
 and the render time at 512 x 512 (cold: first call, with jit compilation; warm: the
 median of repeats), per phase.
@@ -35,6 +36,7 @@ import pandas as pd
 
 import accuracy
 from accuracy import metrics, provenance, truth
+from accuracy.methods import METHODS
 from accuracy.render import Camera, Lighting, render, torus
 from accuracy.truth import default_precision
 
@@ -99,11 +101,18 @@ def _truth_rows(cfg, frame, rng):
             exact = {call.terms[0]: d[n]}
             if len(call.terms) > 1:
                 exact[call.terms[1]] = sp[n]
+            a, b = call.na[s] / np.linalg.norm(call.na[s]), call.nb[s] / np.linalg.norm(call.nb[s])
+            theta = float(np.arccos(np.clip(a @ b, -1.0, 1.0)))
+            with np.errstate(divide="ignore"):     # theta = 0 (one-pixel span): no bound, inf
+                tol = float(METHODS[call.method].bound(frame.dtype, int(call.k[s]), theta))
             for term, value in exact.items():
                 got = float(getattr(frame, term)[y, x])
+                # the specular power amplifies the base's error by at most the shininess
+                t_bound = tol * (call.shininess if (term == "specular" and call.shininess) else 1.0)
                 rows.append(dict(method=frame.method, dtype=frame.dtype, arithmetic=ARITHMETIC[frame.backend],
-                                 x=int(x), y=int(y), k=int(call.k[s]), n=int(n), term=term, value=got,
-                                 exact=float(value), abs_error=abs(got - float(value)),
+                                 x=int(x), y=int(y), k=int(call.k[s]), n=int(n), theta=theta, term=term, value=got,
+                                 exact=float(value), abs_error=abs(got - float(value)), bound=t_bound,
+                                 within_bound=bool(abs(got - float(value)) <= t_bound),
                                  ulps=int(metrics.ulps(np.asarray(got).astype(accuracy.FORMATS[frame.dtype].np_dtype),
                                                        float(value), frame.dtype))))
     return rows
@@ -140,6 +149,13 @@ def run(cfg: TorusConfig, out: Path, progress=None) -> dict:
         stats.append(dict(base, term="scene", metric="covered pixels", value=float(f.covered.sum())))
         stats.append(dict(base, term="scene", metric="spans", value=float(f.spans.count)))
         stats.append(dict(base, term="scene", metric="triangles", value=float(len(cfg.mesh.triangles))))
+        if f.calls[0].normalize:
+            # the angle each span's normal turns through (for the slerp family)
+            a, b = f.calls[0].na, f.calls[0].nb
+            cos = np.clip((a * b).sum(1) / np.linalg.norm(a, axis=1) / np.linalg.norm(b, axis=1), -1, 1)
+            ang = np.degrees(np.arccos(cos))
+            stats.append(dict(base, term="scene", metric="median span angle (deg)", value=float(np.median(ang))))
+            stats.append(dict(base, term="scene", metric="max span angle (deg)", value=float(ang.max())))
         if bar:
             bar.update()
         truth_rows += _truth_rows(cfg, f, rng)

@@ -139,22 +139,32 @@ def test_pixel_is_the_library_shade_of_its_span(frames, method, backend):
         assert float(got["specular"]) == f.specular[y, x], (y, x)
 
 
+def _angle(a, b):
+    a = a / np.linalg.norm(a)
+    b = b / np.linalg.norm(b)
+    return float(np.arccos(np.clip(a @ b, -1.0, 1.0)))
+
+
 @pytest.mark.parametrize("method", ["demoivre", "phong", "gouraud", "slerp"])
 def test_pixel_is_within_the_declared_bound_of_truth(frames, method):
     f = frames[method, "numpy"]
     bound = METHODS[method].bound
-    for y, x in zip(*_sample_pixels(f, 6, seed=2)):
+    checked = 0
+    for y, x in zip(*_sample_pixels(f, 8, seed=2)):
         s, n = f.span[y, x], f.sample[y, x]
         for call in f.calls:
             kw = call.kwargs(dtype="float32", setup="acos")
             exact_d, exact_s = truth.shade_terms(call.method, call.na[s], call.nb[s], call.light,
                                                  int(call.k[s]), **kw)
-            term = call.terms[0]
-            tol = bound("float32", int(call.k[s]))
-            assert abs(getattr(f, term)[y, x] - exact_d[n]) <= tol
+            tol = float(bound("float32", int(call.k[s]), _angle(call.na[s], call.nb[s])))
+            if not np.isfinite(tol):
+                continue                  # a one-pixel span (theta = 0): no declared bound
+            checked += 1
+            assert abs(getattr(f, call.terms[0])[y, x] - exact_d[n]) <= tol
             if len(call.terms) > 1:
                 # the specular power s amplifies the base's error by at most s
                 assert abs(f.specular[y, x] - exact_s[n]) <= call.shininess * tol
+    assert checked >= 4
 
 
 def test_gouraud_loses_the_highlight_that_slerp_keeps(frames):
