@@ -65,7 +65,8 @@ def _check_finite(name, arr, batch_shape, where):
 
 def round_to(name: str, arr: np.ndarray, fmt: Format) -> np.ndarray:
     """``arr`` rounded to the format, checked: still finite, not the zero vector."""
-    rounded = arr.astype(fmt.np_dtype)
+    with np.errstate(over="ignore"):
+        rounded = arr.astype(fmt.np_dtype)
     batch = arr.shape[:-1]
     _check_finite(name, rounded, batch, f" after rounding to {fmt.name} (overflow)")
     zero = (np.asarray(rounded, np.float64) == 0).all(axis=-1)

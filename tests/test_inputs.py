@@ -1,0 +1,143 @@
+"""Bad input: a clear ValueError naming the argument and, in a batch, the scanline."""
+
+import numpy as np
+import pytest
+
+from accuracy import samples, shade, truth
+
+NA, NB, L = [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 0.6, 0.8]
+
+
+def batch(n=5):
+    na = np.tile(NA, (n, 1))
+    nb = np.tile(NB, (n, 1))
+    light = np.tile(L, (n, 1))
+    return na, nb, light
+
+
+@pytest.mark.parametrize("fn", [shade, truth.shade])
+@pytest.mark.parametrize("arg", ["na", "nb", "light"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_component_names_argument_and_scanline(fn, arg, bad):
+    na, nb, light = batch()
+    vecs = {"na": na, "nb": nb, "light": light}
+    vecs[arg][3, 1] = bad
+    with pytest.raises(ValueError, match=rf"{arg}: NaN or infinite component at scanline 3"):
+        fn("demoivre", vecs["na"], vecs["nb"], vecs["light"], 8, dtype="float32")
+
+
+def test_view_non_finite():
+    na, nb, light = batch()
+    view = np.tile([0.0, 0.0, 1.0], (5, 1))
+    view[2, 0] = np.nan
+    with pytest.raises(ValueError, match="view: NaN or infinite component at scanline 2"):
+        shade("slerp", na, nb, light, 4, view=view, shininess=8)
+
+
+@pytest.mark.parametrize("arg", ["na", "nb", "light"])
+def test_zero_vector(arg):
+    na, nb, light = batch()
+    {"na": na, "nb": nb, "light": light}[arg][4] = 0.0
+    with pytest.raises(ValueError, match=rf"{arg}: zero-length vector at scanline 4"):
+        shade("demoivre", na, nb, light, 8)
+
+
+def test_vector_that_rounds_to_zero_in_the_format():
+    na, nb, light = batch()
+    na[1] = [1e-9, 0.0, 0.0]        # fine in float32, zero in float16
+    shade("demoivre", na, nb, light, 8, dtype="float32")
+    with pytest.raises(ValueError, match="na: zero-length vector at scanline 1 after rounding to float16"):
+        shade("demoivre", na, nb, light, 8, dtype="float16")
+
+
+def test_component_that_overflows_the_format():
+    na, nb, light = batch()
+    nb[2] = [1e6, 0.0, 0.0]         # a direction, finite in float32, infinite in float16
+    np.testing.assert_allclose(shade("slerp", na, nb, light, 4, dtype="float32"),
+                               shade("slerp", na, np.tile(NB, (5, 1)), light, 4, dtype="float32"))
+    with pytest.raises(ValueError, match="nb: NaN or infinite component at scanline 2 after rounding to float16"):
+        shade("slerp", na, nb, light, 4, dtype="float16")
+
+
+@pytest.mark.parametrize("method", ["demoivre", "slerp", "phong", "chebyshev"])
+@pytest.mark.parametrize("backend", ["jax", "numpy"])
+def test_opposite_normals(method, backend):
+    na, nb, light = batch()
+    nb[3] = [0.0, 0.0, -2.0]        # -na up to scale: exactly opposite once normalized
+    with pytest.raises(ValueError, match=r"na, nb: opposite normals at scanline 3.*slerp is undefined"):
+        shade(method, na, nb, light, 8, backend=backend)
+    with pytest.raises(ValueError, match="opposite normals at scanline 3"):
+        truth.shade(method, na, nb, light, 8)
+
+
+def test_batch_index_is_multidimensional():
+    na = np.tile(NA, (2, 3, 1))
+    na[1, 2, 0] = np.nan
+    with pytest.raises(ValueError, match=r"na: NaN or infinite component at scanline \(1, 2\)"):
+        shade("demoivre", na, NB, L, 8)
+
+
+@pytest.mark.parametrize("k,msg", [(0, "k: must be an integer >= 1"), (-3, ">= 1"), (2.0, "integer"),
+                                   (True, "integer"), ("8", "integer"), (np.array([3, 0]), "scanline 1")])
+def test_bad_k(k, msg):
+    with pytest.raises(ValueError, match=msg):
+        shade("demoivre", np.tile(NA, (2, 1)), NB, L, k)
+
+
+@pytest.mark.parametrize("kwargs,msg", [
+    (dict(method="nope"), "method: unknown method 'nope'; valid: gouraud, phong, slerp, demoivre"),
+    (dict(dtype="float8"), "dtype: unknown format 'float8'; valid: float16, bfloat16, float32, float64"),
+    (dict(backend="torch"), "backend: unknown backend 'torch'; valid: jax, numpy"),
+    (dict(setup="bogus"), "setup: unknown setup 'bogus'; valid: acos, atan2, maclaurin:N"),
+    (dict(fallback="zero"), "fallback: unknown fallback 'zero'; valid: constant, gouraud, phong"),
+    (dict(eps=-1.0), "eps: must be finite and >= 0"),
+    (dict(eps=float("nan")), "eps"),
+    (dict(view=[0, 0, 1]), "view, shininess"),
+    (dict(view=[0, 0, 1], shininess=0.0), "shininess: must be finite and > 0"),
+])
+def test_unknown_names_and_bad_options(kwargs, msg):
+    args = dict(method="demoivre")
+    args.update(kwargs)
+    method = args.pop("method")
+    with pytest.raises(ValueError, match=msg):
+        shade(method, NA, NB, L, 8, **args)
+
+
+def test_shapes_that_do_not_broadcast():
+    with pytest.raises(ValueError, match="do not broadcast"):
+        shade("demoivre", np.tile(NA, (2, 1)), np.tile(NB, (3, 1)), L, 8)
+    with pytest.raises(ValueError, match=r"na: must have shape \(\.\.\., 3\)"):
+        shade("demoivre", [0.0, 1.0], NB, L, 8)
+    with pytest.raises(ValueError, match="na: not an array of numbers"):
+        shade("demoivre", ["a", "b", "c"], NB, L, 8)
+
+
+def test_view_opposite_to_light():
+    with pytest.raises(ValueError, match="view: opposite to light"):
+        shade("demoivre", NA, NB, L, 8, view=[0.0, -0.6, -0.8], shininess=4)
+
+
+def test_non_unit_inputs_are_normalized_in_the_format():
+    got = shade("demoivre", [0, 0, 5.0], [3.0, 0, 0], [0, 1.2, 1.6], 8, dtype="float32")
+    ref = shade("demoivre", NA, NB, L, 8, dtype="float32")
+    np.testing.assert_array_equal(got, ref)      # power-of-two scaling is exact; the rest agrees
+    # taken as given, the lengths enter the intensities
+    raw = shade("gouraud", [0, 0, 2.0], [2.0, 0, 0], L, 8, dtype="float32", normalize=False)
+    np.testing.assert_allclose(raw, 2 * shade("gouraud", NA, NB, L, 8, dtype="float32"), rtol=1e-6)
+
+
+def test_huge_and_tiny_inputs_normalize_without_overflow():
+    for scale in (1e-30, 1e30):
+        got = shade("slerp", np.array(NA) * scale, np.array(NB) * scale, L, 8, dtype="float32")
+        np.testing.assert_allclose(got, shade("slerp", NA, NB, L, 8, dtype="float32"), atol=1e-6)
+
+
+def test_nothing_comes_back_as_nan():
+    # a diverging recurrence in float16 over a long scanline: raises or is finite
+    na, nb, light, _ = samples.scanlines(4, seed=0)
+    try:
+        out = shade("chebyshev", na, nb, light, 65536, dtype="float16")
+    except ValueError as exc:
+        assert "non-finite" in str(exc) and "scanline" in str(exc)
+    else:
+        assert np.isfinite(out.astype(np.float64)).all()
