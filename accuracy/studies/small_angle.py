@@ -78,13 +78,26 @@ def inputs(params):
     return na, nb, light, th
 
 
-def safe(fn, n, k):
-    """fn(index array) -> (len, k+1); scanlines that raise (opposite normals) give NaN."""
-    idx = np.arange(n)
+def opposite(na, nb, k, dtype) -> np.ndarray:
+    """Scanlines whose normals round to exactly opposite vectors in the format (in
+    either arithmetic): slerp is undefined there."""
+    out = np.zeros(len(na), bool)
+    for arith in ("numpy", "jax"):
+        f = _pipeline.fields(na, nb, na, k, dtype=dtype, backend=arith)
+        out |= (f["s"] == 0) & (f["c"] < 0)
+    return out
+
+
+def safe(fn, n, k, skip=None):
+    """fn(index array) -> (len, k+1); scanlines in ``skip`` or that raise give NaN."""
+    out = np.full((n, k + 1), np.nan)
+    idx = np.arange(n) if skip is None else np.flatnonzero(~skip)
+    if len(idx) == 0:
+        return out
     try:
-        return np.asarray(fn(idx), np.float64)
+        out[idx] = np.asarray(fn(idx), np.float64)
+        return out
     except ValueError:
-        out = np.full((n, k + 1), np.nan)
         for i in idx:
             try:
                 out[i] = np.asarray(fn(np.array([i])), np.float64)[0]
@@ -110,16 +123,17 @@ def run_chunk(params, cache) -> pd.DataFrame:
     na, nb, light, th = inputs(params)
     n = len(th)
     prec = truth_prec(dtype)
-    ideal = safe(lambda i: cache.ideal("slerp", na[i], nb[i], light[i], k, dtype=dtype, prec=prec), n, k)
+    skip = opposite(na, nb, k, dtype)
+    ideal = safe(lambda i: cache.ideal("slerp", na[i], nb[i], light[i], k, dtype=dtype, prec=prec), n, k, skip)
     rows = []
     if params["block"] == "setups":
         own = safe(lambda i: cache.shade("demoivre", na[i], nb[i], light[i], k, dtype=dtype, setup=setup,
-                                         prec=prec), n, k)
+                                         prec=prec), n, k, skip)
         ex_t, ex_c, ex_s = exact_angles(na, nb, k, dtype, prec)
         for arith in params["arithmetic"]:
             base = {"block": "setups", "setup": setup, "fallback": "none", "eps": 0.0, "arithmetic": arith}
             got = safe(lambda i: shade("demoivre", na[i], nb[i], light[i], k, dtype=dtype, backend=arith,
-                                       setup=setup), n, k)
+                                       setup=setup), n, k, skip)
             f = _pipeline.fields(na, nb, light, k, dtype=dtype, backend=arith, setup=setup)
             undefined = ~np.isfinite(ideal).all(axis=1)
             for metric, ref, val in (("theta_abs", ex_t, f["theta"]), ("cos_phi_abs", ex_c, f["cos_phi"]),
@@ -135,7 +149,7 @@ def run_chunk(params, cache) -> pd.DataFrame:
             for eps in params["eps"]:
                 base = {"block": "fallback", "setup": setup, "fallback": fb, "eps": float(eps), "arithmetic": arith}
                 got = safe(lambda i: shade("demoivre", na[i], nb[i], light[i], k, dtype=dtype, backend=arith,
-                                           setup=setup, eps=eps, fallback=fb), n, k)
+                                           setup=setup, eps=eps, fallback=fb), n, k, skip)
                 rows += _rows_by_theta(th, abs_err(got, ideal).max(axis=1), base, "vs_ideal")
     df = pd.DataFrame(rows)
     df.insert(0, "method", "demoivre")

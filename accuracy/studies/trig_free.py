@@ -22,7 +22,7 @@ from ..sweep.grid import Block, Grid
 from . import _pipeline
 from ._exact import exact_angles
 from ._measure import abs_err, truth_prec
-from .small_angle import _rows_by_theta, safe
+from .small_angle import _rows_by_theta, opposite, safe
 
 NAME = "trig_free"
 SIN_MIN = 0.05
@@ -68,7 +68,8 @@ def run_chunk(params, cache) -> pd.DataFrame:
     na, nb, light, _ = scanlines(len(th), th, seed=params["seed"])
     n = len(th)
     prec = truth_prec(dtype)
-    ideal = safe(lambda i: cache.ideal("slerp", na[i], nb[i], light[i], k, dtype=dtype, prec=prec), n, k)
+    skip = opposite(na, nb, k, dtype)
+    ideal = safe(lambda i: cache.ideal("slerp", na[i], nb[i], light[i], k, dtype=dtype, prec=prec), n, k, skip)
     undefined = ~np.isfinite(ideal).all(axis=1)
     ex_t, ex_c, ex_s = exact_angles(na, nb, k, dtype, prec)
     rows = []
@@ -76,7 +77,7 @@ def run_chunk(params, cache) -> pd.DataFrame:
         for arith in params["arithmetic"]:
             base = {"setup": setup, "arithmetic": arith}
             got = safe(lambda i: shade("demoivre", na[i], nb[i], light[i], k, dtype=dtype, backend=arith,
-                                       setup=setup), n, k)
+                                       setup=setup), n, k, skip)
             rows += _rows_by_theta(th, abs_err(got, ideal).max(axis=1), base, "vs_ideal")
             f = _pipeline.fields(na, nb, light, k, dtype=dtype, backend=arith, setup=setup)
             for metric, ref, val in (("theta_abs", ex_t, f["theta"]), ("cos_phi_abs", ex_c, f["cos_phi"]),
