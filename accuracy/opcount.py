@@ -29,6 +29,11 @@ def _size(aval) -> int:
     return int(np.prod(getattr(aval, "shape", ()), dtype=np.int64))
 
 
+def _is_float(aval) -> bool:
+    dtype = getattr(aval, "dtype", None)
+    return dtype is not None and np.issubdtype(np.dtype(dtype), np.floating) or str(dtype) == "bfloat16"
+
+
 def count_jaxpr(jaxpr) -> Counter:
     """Element-weighted primitive counts of a (closed) jaxpr, by primitive name."""
     counts: Counter = Counter()
@@ -40,12 +45,16 @@ def count_jaxpr(jaxpr) -> Counter:
             for key, v in body.items():
                 counts[key] += v * int(eqn.params["length"])
             continue
+        if name == "while":
+            raise ValueError("opcount: a while loop has no static trip count; use lax.scan or a "
+                             "fori_loop with static bounds")
         subs = [p for p in eqn.params.values() if hasattr(p, "eqns") or hasattr(p, "jaxpr")]
         if subs:
             for sub in subs:
                 counts.update(count_jaxpr(sub))
             continue
-        counts[name] += sum(_size(v.aval) for v in eqn.outvars)
+        # floating-point work only: index arithmetic of loops and slices is not a pixel's cost
+        counts[name] += sum(_size(v.aval) for v in eqn.outvars if _is_float(v.aval))
     return counts
 
 
