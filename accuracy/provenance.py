@@ -106,12 +106,20 @@ def write_table(df: pd.DataFrame, path, **provenance) -> Path:
     os.close(fd)
     try:
         pq.write_table(arrow, tmp)
+        os.chmod(tmp, file_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
     return path
+
+
+def file_mode() -> int:
+    """0o666 less the umask: what ``open`` would give (``mkstemp`` gives 0o600)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
 
 
 def read_provenance(path) -> dict:

@@ -17,7 +17,8 @@ def stamp(fig: Figure, prov: dict, extra: str = "") -> None:
     bits = [f"commit {commit}" + ("+" if prov.get("git_dirty") else ""), f"seed {prov.get('seed')}"]
     if extra:
         bits.insert(0, extra)
-    fig.text(0.995, 0.002, "; ".join(bits), ha="right", va="bottom", fontsize=6, color="0.4")
+    # a figure-level label, so that constrained layout keeps it clear of the axes labels
+    fig.supxlabel("; ".join(bits), x=0.995, ha="right", fontsize=6, color="0.4")
 
 
 def save(fig: Figure, path: Path, pdf: bool = False) -> list:

@@ -329,5 +329,6 @@ def write(out: Path, *, mode: str = "quick", fig_rel: str = "../figures") -> Pat
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".README.", suffix=".tmp")
     with os.fdopen(fd, "w") as f:
         f.write(text)
+    os.chmod(tmp, provenance.file_mode())
     os.replace(tmp, path)
     return path
