@@ -46,7 +46,7 @@ def thetas(quick: bool):
 
 
 def eps_grid(quick: bool):
-    n = 13 if quick else 25
+    n = 10 if quick else 25
     return [0.0] + [float(e) for e in np.logspace(-7, -1, n)]
 
 

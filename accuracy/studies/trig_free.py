@@ -62,6 +62,28 @@ def chunk_cost(params) -> float:
     return float(params["k"]) + 50.0
 
 
+def setup_intensity(f, theta_exact, k, dtype):
+    """What the setup's Z alone does to the intensity over the scanline:
+    max_n |r^n (Ia cos(n a) + It sin(n a)) - (Ia cos(n phi) + It sin(n phi))|, with
+    r e^{ia} the setup's rounded Z, phi = theta/k exact, and Ia, It as computed (their
+    rounding is common to every setup). The exact recurrence on the rounded Z, i.e. the
+    'Z part' of the drift study; evaluated in float64, which resolves float32 and
+    smaller formats (NaN for float64)."""
+    if resolve_dtype(dtype).precision > 24:
+        return np.full(len(theta_exact), np.nan)
+    c, s = (np.asarray(f[x], np.float64) for x in ("cos_phi", "sin_phi"))
+    wa, wt = np.asarray(f["wa"], np.float64), np.asarray(f["wt"], np.float64)
+    n = np.arange(k + 1)[None, :]
+    log_r = 0.5 * np.log1p((c - 1) * (c + 1) + s * s)[:, None]
+    a = np.arctan2(s, c)[:, None]
+    phi = (theta_exact / k)[:, None]
+    with np.errstate(over="ignore", invalid="ignore"):
+        got = np.exp(n * log_r) * (wa[:, None] * np.cos(n * a) + wt[:, None] * np.sin(n * a))
+        ref = wa[:, None] * np.cos(n * phi) + wt[:, None] * np.sin(n * phi)
+        e = np.abs(got - ref).max(axis=1)
+    return np.where(np.isfinite(e), e, np.inf)
+
+
 def run_chunk(params, cache) -> pd.DataFrame:
     dtype, k = params["dtype"], int(params["k"])
     th = np.repeat(np.asarray(params["theta"], np.float64), params["scanlines"])
@@ -80,6 +102,8 @@ def run_chunk(params, cache) -> pd.DataFrame:
                                        setup=setup), n, k, skip)
             rows += _rows_by_theta(th, abs_err(got, ideal).max(axis=1), base, "vs_ideal")
             f = _pipeline.fields(na, nb, light, k, dtype=dtype, backend=arith, setup=setup)
+            rows += _rows_by_theta(th, np.where(undefined, np.nan, setup_intensity(f, ex_t, k, dtype)), base,
+                                   "setup_intensity")
             for metric, ref, val in (("theta_abs", ex_t, f["theta"]), ("cos_phi_abs", ex_c, f["cos_phi"]),
                                      ("sin_phi_abs", ex_s, f["sin_phi"])):
                 e = np.abs(np.asarray(val, np.float64) - ref)
@@ -141,13 +165,20 @@ def worst(table: pd.DataFrame) -> pd.DataFrame:
     """Per (setup, dtype, arithmetic): worst error over theta and k, with and without the
     angles near pi (where the tangent's conditioning, not the setup, decides)."""
     t = table[table.metric == "vs_ideal"]
+    si = table[(table.metric == "setup_intensity") & (table.theta <= np.pi - SIN_MIN)]
     rows = []
     for key, g in t.groupby(["setup", "dtype", "arithmetic"]):
         inner = g[np.sin(g.theta) >= SIN_MIN]
         away = g[g.theta <= np.pi - SIN_MIN]
         w = away.sort_values("value").iloc[-1]
+        z = si[(si.setup == key[0]) & (si.dtype == key[1]) & (si.arithmetic == key[2])]
+        zw = z.sort_values("value").iloc[-1] if len(z) and z.value.notna().any() else None
         rows.append({"setup": key[0], "dtype": key[1], "arithmetic": key[2],
                      "trig_free": bool(g.trig_free.iloc[0]),
+                     "worst_setup": z.value.max() if zw is not None else np.nan,
+                     "worst_setup_k_le_16": z[z.k <= 16].value.max() if zw is not None else np.nan,
+                     "worst_setup_theta": zw.theta if zw is not None else np.nan,
+                     "worst_setup_k": int(zw.k) if zw is not None else -1,
                      "worst": away.value.max(), "worst_theta": w.theta, "worst_k": int(w.k),
                      "worst_sin_ge_0.05": inner.value.max(), "worst_all_theta": g.value.max(),
                      "theta_abs_max": table[(table.metric == "theta_abs") & (table.setup == key[0])
@@ -166,50 +197,54 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
     w = worst(table)
     costs = pd.DataFrame([{"setup": s, **setup_cost(s)} for s in sorted(set(table.setup))])
     w = w.merge(costs, on="setup", how="left")
-    ref = w[w.setup.isin(["acos", "atan2"])].set_index(["setup", "dtype", "arithmetic"])["worst"]
-    w["ratio_to_acos"] = [r.worst / ref.get(("acos", r.dtype, r.arithmetic), np.nan) for r in w.itertuples()]
-    w["ratio_to_atan2"] = [r.worst / ref.get(("atan2", r.dtype, r.arithmetic), np.nan) for r in w.itertuples()]
+    for col in ("worst", "worst_setup"):
+        ref = w[w.setup.isin(["acos", "atan2"])].set_index(["setup", "dtype", "arithmetic"])[col]
+        for exact in ("acos", "atan2"):
+            w[f"{col}_ratio_{exact}"] = [getattr(r, col) / ref.get((exact, r.dtype, r.arithmetic), np.nan)
+                                         for r in w.itertuples()]
     paths = write_csv_and_parquet(w, results_dir, f"trig_free_pareto_{tag}", study="trig_free", grid=tag)
     note = f"trig_free, {tag} grid; {provenance_line(table)}; numpy arithmetic"
     dts = [d for d in ("float16", "bfloat16", "float32", "float64") if d in set(w.dtype)]
+    kmax = int(table.k.max())
 
     plt, path = figure(figures_dir, "trig_free_pareto")
-    fig, axes = plt.subplots(1, len(dts), figsize=(5 * len(dts), 4.2), squeeze=False)
-    for j, dt in enumerate(dts):
-        ax = axes[0, j]
-        g = w[(w.dtype == dt) & (w.arithmetic == "numpy")]
-        for fam, gg in g.groupby(g.setup.str.split(":").str[0]):
-            gg = gg.sort_values("cost")
-            ax.loglog(gg.cost, np.maximum(gg.worst, 1e-18), "o-" if fam not in ("acos", "atan2") else "*",
-                      ms=5 if fam not in ("acos", "atan2") else 12, label=fam)
-            for r in gg.itertuples():
-                ax.annotate(r.setup.split(":")[-1] if ":" in r.setup else "", (r.cost, max(r.worst, 1e-18)),
-                            fontsize=5)
-        pts = g.sort_values("cost")
-        best, front = np.inf, []
-        for r in pts.itertuples():
-            if r.worst < best:
-                best = r.worst
-                front.append((r.cost, r.worst))
-        if front:
-            ax.step(*zip(*front), where="post", color="0.6", lw=0.8, zorder=0)
-        ax.set_title(f"{dt}: worst |I - exact slerp|, theta <= pi - 0.05, k <= {int(table.k.max())}", fontsize=8)
-        ax.set_xlabel(f"operations per scanline (trig call = {TRIG_WEIGHT})")
+    fig, axes = plt.subplots(2, len(dts), figsize=(5 * len(dts), 8), squeeze=False)
+    for i, (col, what) in enumerate((("worst_setup", "setup's Z alone"), ("worst", "whole pipeline"))):
+        for j, dt in enumerate(dts):
+            ax = axes[i, j]
+            g = w[(w.dtype == dt) & (w.arithmetic == "numpy") & w[col].notna()]
+            for fam, gg in g.groupby(g.setup.str.split(":").str[0]):
+                gg = gg.sort_values("cost")
+                exact = fam in ("acos", "atan2")
+                ax.loglog(gg.cost, np.maximum(gg[col], 1e-18), "*" if exact else "o-", ms=12 if exact else 5,
+                          label=fam)
+                for r in gg.itertuples():
+                    if ":" in r.setup:
+                        ax.annotate(r.setup.split(":")[-1], (r.cost, max(getattr(r, col), 1e-18)), fontsize=5)
+            best, front = np.inf, []
+            for r in g.sort_values("cost").itertuples():
+                if getattr(r, col) < best:
+                    best = getattr(r, col)
+                    front.append((r.cost, best))
+            if front:
+                ax.step(*zip(*front), where="post", color="0.6", lw=0.8, zorder=0)
+            ax.set_title(f"{dt}, {what}: worst error, theta <= pi - 0.05, k <= {kmax}", fontsize=8)
+            ax.set_xlabel(f"operations per scanline (trig call = {TRIG_WEIGHT})")
     axes[0, 0].legend(fontsize=6)
-    paths.append(save(plt, fig, path, note))
+    paths.append(save(plt, fig, path, note + "; grey: Pareto front"))
 
     plt, path = figure(figures_dir, "trig_free_error_vs_theta")
     fig, axes = plt.subplots(1, len(dts), figsize=(4.6 * len(dts), 3.8), squeeze=False)
-    t = table[(table.metric == "vs_ideal") & (table.arithmetic == "numpy")]
+    t = table[(table.metric == "setup_intensity") & (table.arithmetic == "numpy")]
     for j, dt in enumerate(dts):
         ax = axes[0, j]
         g = t[t.dtype == dt].groupby(["setup", "theta"])["value"].max().reset_index()
-        best = w[(w.dtype == dt) & (w.arithmetic == "numpy")].sort_values("worst")
+        best = w[(w.dtype == dt) & (w.arithmetic == "numpy")].sort_values("worst_setup")
         show = ["acos", "atan2"] + [s for s in best.setup if parse(s).setup.trig_free][:4]
         for s_name in show:
             gg = g[(g.setup == s_name) & (g.theta > 0)].sort_values("theta")
             ax.loglog(gg.theta, np.maximum(gg.value, 1e-18), "o-", ms=3, label=s_name)
-        ax.set_title(f"{dt}: worst over k", fontsize=9)
+        ax.set_title(f"{dt}: setup's Z alone, worst over k", fontsize=9)
         ax.set_xlabel("theta")
     axes[0, 0].legend(fontsize=6)
     paths.append(save(plt, fig, path, note))
@@ -218,32 +253,57 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
              f"_Generated by `accuracy sweep trig-free{' --quick' if quick else ''}` from "
              f"`results/trig_free_pareto_{tag}.csv`; numbers are read from the table. {note}._\n",
              "De Moivre on random scanlines at angles over [0, pi) and k in "
-             f"{sorted(set(int(k) for k in table.k))}; worst |I - exact slerp| over theta <= pi - 0.05 "
-             "(near pi the tangent's conditioning, u / sin(theta), is the same for every setup; the column "
-             "`worst_all_theta` includes it). Costs: operations of the angle setup alone per scanline, from "
-             f"its jaxpr (float32); a trig call is counted as {TRIG_WEIGHT}.\n",
+             f"{sorted(set(int(k) for k in table.k))}. Two measures, both worst over theta <= pi - 0.05 "
+             "and over k (near pi the tangent's conditioning, u / sin(theta), is the same for every setup; "
+             "`worst_all_theta` includes it):\n",
+             "- `worst_setup`: what the setup's Z alone does to the intensity - the exact recurrence on the "
+             "setup's rounded Z against exact slerp (truncation of the series or table, plus rounding of Z); "
+             "this is the comparison the open problem asks for, since the recurrence's own per-step "
+             "rounding is the same whatever the setup;",
+             "- `worst`: the whole pipeline, De Moivre computed in the format against exact slerp.\n",
+             "At large k both are dominated by the rounding of Z to the format (|Z| = 1 + eta compounds to "
+             "k eta, whatever the setup); `worst_setup_k_le_16` (k <= 16) shows the truncation of the "
+             "approximations where that rounding has not yet grown.\n",
+             f"Costs: operations of the angle setup alone per scanline, from its jaxpr (float32); a trig call "
+             f"is counted as {TRIG_WEIGHT}.\n",
              "## Conclusions in numbers\n"]
-    for dt in ("float32", "float16", "float64"):
+    for dt in ("float32", "float16"):
         g = w[(w.dtype == dt) & (w.arithmetic == "numpy")]
-        if not len(g):
+        if not len(g) or "acos" not in set(g.setup):
             continue
-        tf = g[g.trig_free].sort_values(["worst", "cost"])
+        tf = g[g.trig_free].sort_values(["worst_setup", "cost"])
         b = tf.iloc[0]
-        acos_w = g[g.setup == "acos"].worst.iloc[0]
-        atan_w = g[g.setup == "atan2"].worst.iloc[0]
-        within = g[g.trig_free & (g.worst <= 2 * acos_w)].sort_values("cost")
-        cheap = (f" The cheapest trig-free setup within 2x of acos is `{within.iloc[0].setup}` "
-                 f"({fmt_num(within.iloc[0].cost)} operations, worst {fmt_num(within.iloc[0].worst)})."
-                 if len(within) else " No trig-free setup here is within 2x of acos.")
-        lines.append(f"- {dt}: the best trig-free setup is `{b.setup}` with worst error {fmt_num(b.worst)} "
-                     f"({fmt_num(b.ratio_to_acos)}x the exact acos setup's {fmt_num(acos_w)}, "
-                     f"{fmt_num(b.ratio_to_atan2)}x atan2's {fmt_num(atan_w)}), at {fmt_num(b.cost)} operations "
-                     f"per scanline and no trigonometric call (acos: {fmt_num(g[g.setup == 'acos'].cost.iloc[0])})."
-                     + cheap)
+        acos_r = g[g.setup == "acos"].iloc[0]
+        atan_r = g[g.setup == "atan2"].iloc[0]
+        within = g[g.trig_free & (g.worst_setup <= 2 * acos_r.worst_setup)].sort_values("cost")
+        within2 = g[g.trig_free & (g.worst_setup <= 2 * atan_r.worst_setup)].sort_values("cost")
+        lines.append(
+            f"- {dt}: the most accurate trig-free setup is `{b.setup}`: worst setup error "
+            f"{fmt_num(b.worst_setup)}, {fmt_num(b.worst_setup_ratio_acos)}x the exact acos setup's "
+            f"{fmt_num(acos_r.worst_setup)} and {fmt_num(b.worst_setup_ratio_atan2)}x atan2's "
+            f"{fmt_num(atan_r.worst_setup)}; whole pipeline {fmt_num(b.worst)} against acos "
+            f"{fmt_num(acos_r.worst)} ({fmt_num(b.worst_ratio_acos)}x) and atan2 {fmt_num(atan_r.worst)}; "
+            f"{fmt_num(b.cost)} operations per scanline, no trigonometric call (acos: "
+            f"{fmt_num(acos_r.cost)} with {fmt_num(acos_r.trig)} trig calls).")
+        lines.append(
+            f"  Cheapest trig-free setup within 2x of acos: "
+            + (f"`{within.iloc[0].setup}` ({fmt_num(within.iloc[0].cost)} operations, "
+               f"{fmt_num(within.iloc[0].worst_setup)})" if len(within) else "none")
+            + "; within 2x of atan2: "
+            + (f"`{within2.iloc[0].setup}` ({fmt_num(within2.iloc[0].cost)} operations, "
+               f"{fmt_num(within2.iloc[0].worst_setup)})" if len(within2) else "none") + ".")
+    mac = w[(w.dtype == "float32") & (w.arithmetic == "numpy") & w.setup.str.startswith("maclaurin:")]
+    if len(mac):
+        bm = mac.sort_values("worst_setup").iloc[0]
+        lines.append(f"- The paper's Maclaurin proposal (acos about 0) is the weak one: its best, `{bm.setup}`, "
+                     f"still errs by {fmt_num(bm.worst_setup)} in float32 (worst at theta = "
+                     f"{fmt_num(bm.worst_setup_theta)}): the acos series converges like j^-3/2 at |c| = 1, "
+                     "exactly where small angles between neighbouring normals put c.")
     lines += ["\n## Every setup\n",
               markdown(w[w.arithmetic == "numpy"].sort_values(["dtype", "setup"]),
-                       ["setup", "dtype", "worst", "worst_theta", "worst_k", "worst_all_theta", "theta_abs_max",
-                        "ratio_to_acos", "mul", "add", "div", "sqrt", "trig", "lookup", "cost"]),
+                       ["setup", "dtype", "worst_setup", "worst_setup_theta", "worst_setup_k",
+                        "worst_setup_ratio_acos", "worst_setup_k_le_16", "worst", "worst_all_theta", "theta_abs_max",
+                        "mul", "add", "div", "sqrt", "trig", "lookup", "cost"]),
               "\n![Pareto](../figures/trig_free_pareto.png)\n![error vs theta](../figures/trig_free_error_vs_theta.png)\n"]
     Path(paper_dir).mkdir(parents=True, exist_ok=True)
     p = Path(paper_dir) / "trig_free.md"

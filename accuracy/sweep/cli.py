@@ -1,4 +1,4 @@
-"""``accuracy sweep STUDY --out DIR [--quick] [--scheduler ADDRESS|local:N] [--workers N]``.
+"""``accuracy sweep STUDY --out DIR [--quick] [--scheduler ADDRESS|local:N] [--workers N] [--select AXIS=V]``.
 
 Runs the study's missing chunks (see ``accuracy.sweep.runner``), writes
 ``DIR/<study>.parquet``, then the study's tables and figures (``--report`` directories,
@@ -9,10 +9,10 @@ from __future__ import annotations
 
 
 def cmd_sweep(args):
-    from .runner import load_study, run
+    from .runner import load_study, parse_select, run
 
     table = run(args.study, args.out, quick=args.quick, scheduler=args.scheduler, workers=args.workers,
-                progress=not args.no_progress, max_chunks=args.max_chunks)
+                progress=not args.no_progress, max_chunks=args.max_chunks, select=parse_select(args.select))
     if table is None:
         print(f"accuracy sweep {args.study}: stopped after {args.max_chunks} chunk(s); rerun to finish")
         return 0
@@ -37,6 +37,9 @@ def register(subparsers):
                    help="Dask scheduler ADDRESS, or local:N for a local Dask cluster of N workers "
                         "(default: local processes)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores; 0: inline)")
+    p.add_argument("--select", action="append", metavar="AXIS=V[,V]",
+                   help="run only the chunks whose AXIS is one of the values (repeatable), e.g. "
+                        "--select variant=demoivre --select dtype=float32")
     p.add_argument("--max-chunks", type=int, default=None, help=argparse_suppress())
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--no-report", action="store_true", help="only the table: no tables, figures, paper")

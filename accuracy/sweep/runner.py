@@ -100,18 +100,42 @@ def _progress(total, initial, desc, enabled):
     return tqdm(total=total, initial=initial, unit="chunk", desc=desc, smoothing=0.1)
 
 
+def parse_select(items) -> dict:
+    """['variant=demoivre,reinsch', 'dtype=float32'] -> {'variant': {...}, 'dtype': {...}}."""
+    out = {}
+    for item in items or ():
+        key, sep, vals = item.partition("=")
+        if not sep or not key or not vals:
+            raise ValueError(f"select: expected AXIS=VALUE[,VALUE...], got {item!r}")
+        out.setdefault(key, set()).update(vals.split(","))
+    return out
+
+
+def selected(chunk, select: dict) -> bool:
+    """Whether a chunk's parameters match every AXIS=VALUES of ``select`` (as strings)."""
+    for key, vals in select.items():
+        if key not in chunk.params or str(chunk.params[key]) not in vals:
+            return False
+    return True
+
+
 def run(study: str, out, *, quick: bool = False, scheduler: str | None = None, workers: int | None = None,
-        processes: bool = True, progress: bool = True, max_chunks: int | None = None):
+        processes: bool = True, progress: bool = True, max_chunks: int | None = None, select=None):
     """Run ``study``'s grid under ``out``: only chunks not yet written; returns the table.
 
-    ``max_chunks`` stops after that many new chunks (the table is then partial and not
-    assembled; used to exercise resumption).
+    ``select`` ({axis: values}, see ``parse_select``) keeps the chunks whose chunk axes
+    match; the table is then that part of the grid. ``max_chunks`` stops after that
+    many new chunks (the table is then partial and not assembled: returns None).
     """
     mod = load_study(study)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     store.clean_stale(out)
     chunks = mod.grid(quick).chunks()
+    if select:
+        chunks = [c for c in chunks if selected(c, select)]
+        if not chunks:
+            raise ValueError(f"select: no chunk of {study} matches {select}")
     done = store.done_ids(out)
     todo = [c for c in chunks if c.id not in done]
     cost = getattr(mod, "chunk_cost", None)
