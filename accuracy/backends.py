@@ -17,6 +17,7 @@ step function ``k`` times (a Python loop over vector operations, or ``lax.scan``
 from __future__ import annotations
 
 import contextlib
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -36,11 +37,59 @@ def _np_recur(step, init, length):
     return np.stack(outs)
 
 
-def _jax_recur(step, init, length):
+def _jax_scan_recur(step, init, length):
+    """The plain form: ``lax.scan`` stacking the ys on axis 0 (kept as the reference)."""
     from jax import lax
 
     _, ys = lax.scan(lambda c, _: step(c), init, xs=None, length=length)
     return ys
+
+
+TILE = 16   # steps per tile: 16 float32 = one 64-byte cache line per scanline
+
+
+def _jax_recur(step, init, length, tile=TILE):
+    """The same recurrence, one step at a time, written in tiles along the last axis.
+
+    A scan stacks the ys as (length, ..., S); the pipeline wants samples contiguous
+    (..., S, length), and on the CPU XLA's transpose of the whole output cost more than
+    the recurrence itself (PERF-NOTES). Here an inner loop of ``tile`` steps fills a small
+    (tile, C*S) block, which is transposed while in cache and written into a
+    (C*S, length) buffer; the result is returned as a transposed view, which XLA folds
+    into the caller's ``moveaxis`` (``assemble``). Each step is the method's own step
+    function, unrolled never: XLA's fused multiply-adds, and so every rounding, are
+    those of the scan form (tests/test_bench.py checks bitwise equality).
+    """
+    import jax
+    import jax.numpy as jnp
+    from jax import lax
+
+    if length < 2:
+        # XLA inlines a one-step loop into its neighbours (different fused multiply-adds);
+        # the scan form does the same, so the one-step case is left to it
+        return _jax_scan_recur(step, init, length)
+    y = jax.eval_shape(lambda c: step(c)[1], init)
+    size = math.prod(y.shape)
+    # whole tiles only, the last one run past ``length`` and cut off: a shorter loop
+    # would be simplified away by XLA and fused with its neighbours, which moves the
+    # fused multiply-adds and so changes the rounding
+    n_tiles = -(-length // tile)
+
+    def block(m, state):
+        def inner(j, s):
+            c, t = s
+            c, v = step(c)
+            return c, lax.dynamic_update_index_in_dim(t, v.reshape(size), j, 0)
+
+        carry, buf = state
+        carry, t = lax.fori_loop(0, tile, inner, (carry, jnp.zeros((tile, size), y.dtype)))
+        return carry, lax.dynamic_update_slice_in_dim(buf, t.T, m * tile, axis=1)
+
+    # flat (size, n) buffer: with the channel axis kept, XLA did not fold the transposes
+    # and copied the whole output twice
+    buf = jnp.zeros((size, n_tiles * tile), y.dtype)
+    _, buf = lax.fori_loop(0, n_tiles, block, (init, buf))
+    return buf[:, :length].T.reshape((length,) + y.shape)
 
 
 @dataclass(frozen=True)

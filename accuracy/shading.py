@@ -110,12 +110,18 @@ def _jitted(cfg: Config):
     return jax.jit(functools.partial(compute, cfg))
 
 
-def _run(cfg: Config, batch: inputs.Batch, eps, shininess, fmt: Format):
+def _arguments(cfg: Config, batch: inputs.Batch, fmt: Format):
+    """The compiled computation's array arguments: (na, nb, light, view, k)."""
     na, nb, light, view = batch.na, batch.nb, batch.light, batch.view
     if cfg.normalize:
         na, nb, light = (inputs.scale_pow2(v, fmt) for v in (na, nb, light))
         view = None if view is None else inputs.scale_pow2(view, fmt)
     k = np.full(batch.size, batch.k, np.int64) if np.ndim(batch.k) == 0 else batch.k
+    return na, nb, light, view, k
+
+
+def _run(cfg: Config, batch: inputs.Batch, eps, shininess, fmt: Format):
+    na, nb, light, view, k = _arguments(cfg, batch, fmt)
     if cfg.backend == "numpy":
         with np.errstate(all="ignore"):
             out, antipodal = compute(cfg, na, nb, light, view, k, eps, shininess)
@@ -125,15 +131,9 @@ def _run(cfg: Config, batch: inputs.Batch, eps, shininess, fmt: Format):
         return np.asarray(out), np.asarray(antipodal)
 
 
-def shade_terms(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos",
-                eps=0.0, fallback="constant", view=None, shininess=None, normalize=True) -> Terms:
-    """Diffuse and (with ``view``) Blinn specular intensities from the same Z.
-
-    Arrays of shape (..., 3) broadcast; each result has shape (..., k+1), n = 0 at ``na``
-    and n = k at ``nb``, in the studied ``dtype``. ``k`` may also be an integer array
-    (one per scanline): the results then have max(k)+1 samples and are zero past each
-    scanline's own k. See ``shade`` for the arguments.
-    """
+def _configure(method, na, nb, light, k, *, dtype, backend, setup, eps, fallback, view, shininess,
+               normalize):
+    """Check every argument; the static Config, the prepared Batch and the scalars."""
     m = methods.resolve(method)
     methods.resolve_fallback(fallback)
     fmt = resolve_dtype(dtype)
@@ -155,6 +155,52 @@ def shade_terms(method, na, nb, light, k, *, dtype="float32", backend="jax", set
     batch = inputs.prepare(na, nb, light, k, view, fmt)
     cfg = Config(m.name, fallback, choice.label, fmt.name, backend, batch.steps,
                  view is not None, bool(normalize), eps > 0, np.ndim(batch.k) > 0)
+    return cfg, batch, eps, shininess, fmt
+
+
+def pipeline(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos", eps=0.0,
+             fallback="constant", view=None, shininess=None, normalize=True):
+    """The computation behind ``shade``, compiled, with its arguments prepared: for timing.
+
+    Returns ``(run, args)``: ``run(*args)`` gives the raw (channels (C, S, steps+1),
+    antipodal flags (S,)) in the backend's arrays - for jax, device arrays that may
+    still be computing (``jax.block_until_ready``). What ``shade`` adds around it
+    (checking and rounding the inputs, the non-finite check, the copy to the host) is
+    not in ``run``. Arguments as for ``shade``.
+    """
+    cfg, batch, eps, shininess, fmt = _configure(
+        method, na, nb, light, k, dtype=dtype, backend=backend, setup=setup, eps=eps,
+        fallback=fallback, view=view, shininess=shininess, normalize=normalize)
+    arrays = _arguments(cfg, batch, fmt)
+    if cfg.backend == "numpy":
+        def run(*a):
+            with np.errstate(all="ignore"):
+                return compute(cfg, *a, eps, shininess)
+        return run, arrays
+    import jax.numpy as jnp
+
+    fn = _jitted(cfg)
+    with backends.precision_scope(fmt):
+        dev = tuple(None if a is None else jnp.asarray(a) for a in arrays)
+
+    def run(*a):
+        with backends.precision_scope(fmt):
+            return fn(*a, eps, shininess)
+    return run, dev
+
+
+def shade_terms(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos",
+                eps=0.0, fallback="constant", view=None, shininess=None, normalize=True) -> Terms:
+    """Diffuse and (with ``view``) Blinn specular intensities from the same Z.
+
+    Arrays of shape (..., 3) broadcast; each result has shape (..., k+1), n = 0 at ``na``
+    and n = k at ``nb``, in the studied ``dtype``. ``k`` may also be an integer array
+    (one per scanline): the results then have max(k)+1 samples and are zero past each
+    scanline's own k. See ``shade`` for the arguments.
+    """
+    cfg, batch, eps, shininess, fmt = _configure(
+        method, na, nb, light, k, dtype=dtype, backend=backend, setup=setup, eps=eps,
+        fallback=fallback, view=view, shininess=shininess, normalize=normalize)
     out, antipodal = _run(cfg, batch, eps, shininess, fmt)
     if antipodal.any():
         i = int(np.flatnonzero(antipodal)[0])
@@ -197,3 +243,22 @@ def shade(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     terms = shade_terms(method, na, nb, light, k, dtype=dtype, backend=backend, setup=setup, eps=eps,
                         fallback=fallback, view=view, shininess=shininess, normalize=normalize)
     return terms.specular if view is not None else terms.diffuse
+
+
+def normals(method, na, nb, k, *, dtype="float32", backend="jax", setup="acos", eps=0.0,
+            fallback="constant", normalize=True) -> np.ndarray:
+    """The interpolated normals N(n), shape (..., k+1, 3), in ``dtype``.
+
+    For the slerp family this is the paper's eq. (24), N(n) = Re(Z_n) Na + Im(Z_n) Nt,
+    evaluated in the format; for Phong, N(t)/|N(t)|. Shading is linear in the light, so
+    component j is exactly the intensity under the light e_j (e_j . Na = Na_j with no
+    rounding): one mechanism for intensities and normals.
+    """
+    m = methods.resolve(method)
+    if m.interpolates == "intensity":
+        raise ValueError(f"method: {method!r} interpolates intensities and has no normal")
+    axes = np.eye(3)
+    batch = np.broadcast_shapes(np.shape(na)[:-1], np.shape(nb)[:-1])
+    comps = [shade(method, na, nb, np.broadcast_to(e, batch + (3,)), k, dtype=dtype, backend=backend,
+                   setup=setup, eps=eps, fallback=fallback, normalize=normalize) for e in axes]
+    return np.stack(comps, axis=-1)

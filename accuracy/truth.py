@@ -29,7 +29,7 @@ from __future__ import annotations
 import mpmath
 import numpy as np
 
-from . import inputs, methods
+from . import inputs, methods, truth_fast
 from . import setup as setup_mod
 from .dtypes import Format, resolve as resolve_dtype
 from .ops import MpOps
@@ -113,8 +113,19 @@ def _two_term_roots(ctx, c, x0, x1, k):
     return [a * r1 ** n + b * r2 ** n for n in range(k + 1)]
 
 
-def _scanline(ctx, ops, m, fb, choice, rows, k, eps, shininess, normalize):
-    """Exact channels [diffuse, (specular)] of one scanline, each a list of k+1 mpf."""
+class _Pending:
+    """A channel left to ``accuracy.truth_fast``: its integer recurrence, and the power to raise it to."""
+
+    def __init__(self, curve, power=None):
+        self.curve, self.power = curve, power
+
+
+def _scanline(ctx, ops, m, fb, choice, rows, k, eps, shininess, normalize, fast=False):
+    """Exact channels [diffuse, (specular)] of one scanline, each a list of k+1 mpf.
+
+    With ``fast``, a channel whose closed form ``truth_fast`` evaluates comes back as a
+    ``_Pending`` curve instead, to be run with the other scanlines' in one batch.
+    """
     na, nb, light, view = (None if r is None else _vec(ctx, r) for r in rows)
     if normalize:
         na, nb, light = _unit(ctx, na), _unit(ctx, nb), _unit(ctx, light)
@@ -133,6 +144,11 @@ def _scanline(ctx, ops, m, fb, choice, rows, k, eps, shininess, normalize):
         if spec and use.interpolates == "intensity":
             f["wa"] = ctx.power(max(f["wa"], 0), shininess)
             f["wb"] = ctx.power(max(f["wb"], 0), shininess)
+        power = shininess if spec and use.interpolates != "intensity" else None
+        curve = truth_fast.plan(use, f, k, ctx.prec) if fast else None
+        if curve is not None:
+            chans.append(_Pending(curve, power))
+            continue
         vals = _curve(ctx, use, f, k, k)
         if spec and use.interpolates != "intensity":
             vals = [ctx.power(max(v, 0), shininess) for v in vals]
@@ -142,8 +158,13 @@ def _scanline(ctx, ops, m, fb, choice, rows, k, eps, shininess, normalize):
 
 def shade_terms(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=0.0,
                 fallback="constant", view=None, shininess=None, normalize=True, prec=None,
-                as_mpf=False):
-    """Exact (diffuse, specular-or-None) of ``method``, as float64 (or mpf object) arrays."""
+                as_mpf=False, fast=True):
+    """Exact (diffuse, specular-or-None) of ``method``, as float64 (or mpf object) arrays.
+
+    ``fast`` evaluates the slerp, power and two_term closed forms by exact integer
+    recurrences (``accuracy.truth_fast``, about 20x faster); False, or any other form,
+    evaluates every sample in mpmath (the reference).
+    """
     m = methods.resolve(method)
     fb = methods.resolve_fallback(fallback)
     fmt = resolve_dtype(dtype)
@@ -162,30 +183,55 @@ def shade_terms(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=
     ks = np.broadcast_to(np.asarray(batch.k), (batch.size,))
     n_ch = 1 if view is None else 2
     out = np.zeros((n_ch, batch.size, batch.steps + 1), dtype=object if as_mpf else np.float64)
+    pending = []
     for i in range(batch.size):
         rows = (batch.na[i], batch.nb[i], batch.light[i], None if view is None else batch.view[i])
-        chans = _scanline(ctx, ops, m, fb, choice, rows, int(ks[i]), eps, shininess, normalize)
+        chans = _scanline(ctx, ops, m, fb, choice, rows, int(ks[i]), eps, shininess, normalize,
+                          fast=fast)
         if chans is None:
             raise ValueError(f"na, nb: opposite normals at {inputs.where_in_batch(i, batch.shape)} "
                              f"(in {fmt.name}): slerp is undefined")
         for c, vals in enumerate(chans):
+            if isinstance(vals, _Pending):
+                pending.append((c, i, vals))
+                continue
             out[c, i, : len(vals)] = vals if as_mpf else [float(v) for v in vals]
+    _fill_pending(ctx, out, pending, as_mpf)
     if as_mpf:
         out[out == 0] = ctx.mpf(0)
     shape = batch.shape + (batch.steps + 1,)
     return out[0].reshape(shape), (out[1].reshape(shape) if view is not None else None)
 
 
+def _fill_pending(ctx, out, pending, as_mpf):
+    """Run the fast curves in one batch; raise the specular ones to their power in mpmath."""
+    plain = [p for p in pending if p[2].power is None]
+    powered = [p for p in pending if p[2].power is not None]
+    for group, mpf in ((plain, as_mpf), (powered, True)):
+        if not group:
+            continue
+        vals = truth_fast.evaluate([p[2].curve for p in group], ctx=ctx, as_mpf=mpf)
+        for (c, i, p), v in zip(group, vals):
+            if p.power is not None:
+                v = [ctx.power(x, p.power) if x > 0 else ctx.zero for x in v]
+                if not as_mpf:
+                    v = [float(x) for x in v]
+            out[c, i, : len(v)] = v
+
+
 def shade(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=0.0, fallback="constant",
-          view=None, shininess=None, normalize=True, prec=None, as_mpf=False):
+          view=None, shininess=None, normalize=True, prec=None, as_mpf=False, fast=True):
     """The exact value of ``accuracy.shade(method, ...)`` with the same arguments.
 
     Returns float64 (or, with ``as_mpf``, mpmath numbers in an object array) of shape
     (..., k+1): diffuse, or with ``view`` and ``shininess`` the Blinn specular term.
     ``prec`` is the working precision in bits (default ``default_precision(dtype)``).
+    ``fast`` (default) runs the slerp-family closed forms by exact integer recurrences
+    (``accuracy.truth_fast``); ``fast=False`` is plain mpmath per sample, the reference.
     """
     d, s = shade_terms(method, na, nb, light, k, dtype=dtype, setup=setup, eps=eps, fallback=fallback,
-                       view=view, shininess=shininess, normalize=normalize, prec=prec, as_mpf=as_mpf)
+                       view=view, shininess=shininess, normalize=normalize, prec=prec, as_mpf=as_mpf,
+                       fast=fast)
     return s if view is not None else d
 
 

@@ -1,0 +1,541 @@
+"""``accuracy bench``: how fast every method and ground truth run, against the machine's floor.
+
+    accuracy bench [--quick] [--json FILE] [--markdown FILE] [--methods a,b]
+                   [--backends jax,numpy] [--dtypes float32,...] [--scanlines S] [--k K]
+    accuracy bench --report FILE.json [--markdown FILE]     (tables from an earlier run)
+
+In one run, on a grid of S scanlines x (k+1) samples (default 4096 x 1025, ``--quick``
+256 x 129):
+
+- floors: the time to write an output of the same shape and dtype - jitted ``full``
+  into a fresh buffer (the regime every kernel is in: it writes a fresh output), into a
+  donated buffer still in cache ("warm"), the same after 512 MB of other memory
+  traffic ("cold"), and numpy's ``fill`` into a preallocated array;
+- every method x backend x dtype: the compiled pipeline (``shading.pipeline``: setup,
+  kernel, fallback) after warm-up and compilation, median over repeated runs, each run
+  on the next of several input sets (so that no run finds its inputs in cache), rounds
+  interleaved across methods so that a shared machine's load falls on all alike; and
+  ``accuracy.shade`` end to end (input checks, host copy) beside it;
+- scaling: seconds against k and against S, with the fitted exponent of a power law;
+- the paper's inner-loop argument: De Moivre's six multiplies against Phong's square
+  root and division, as measured;
+- ground truth (``accuracy.truth``) in pixels a second on one core, fast and plain.
+
+The benchmark is a measurement, not a test: nothing here asserts a time.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+RECORD_FIELDS = ("method", "backend", "dtype", "scanlines", "k", "seconds", "pixels_per_second",
+                 "floor_ratio")
+COLD_BYTES = 512 * 2 ** 20
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    scanlines: int = 4096
+    k: int = 1024
+    repeats: int = 9
+    input_sets: int = 3
+    methods: tuple = ()
+    backends: tuple = ("jax", "numpy")
+    dtypes: tuple = ("float32", "float64", "float16", "bfloat16")
+    numpy_repeats: int = 3
+    scaling_k: tuple = (128, 256, 512, 1024, 2048)
+    scaling_s: tuple = (512, 1024, 2048, 4096, 8192)
+    scaling_methods: tuple = ("demoivre", "phong")
+    truth_methods: tuple = ("demoivre", "slerp", "chebyshev")
+    truth_scanlines: int = 64
+    truth_plain_scanlines: int = 4
+    truth_k: int = 1024
+    truth_digits: int = 50
+    cold_bytes: int = COLD_BYTES
+    seed: int = 0
+
+
+QUICK = dict(scanlines=256, k=128, repeats=3, input_sets=2, numpy_repeats=1,
+             scaling_k=(32, 64, 128), scaling_s=(64, 128, 256), truth_scanlines=8,
+             truth_plain_scanlines=1, truth_k=64, cold_bytes=32 * 2 ** 20)
+
+
+# -- the machine --------------------------------------------------------------------------
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _cpu_flags() -> list:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags"):
+                flags = line.split(":", 1)[1].split()
+                return sorted(f for f in flags if f.startswith(("avx", "fma")))
+    except OSError:
+        pass
+    return []
+
+
+def _git_commit() -> str | None:
+    try:
+        root = Path(__file__).resolve().parents[1]
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
+                             timeout=10)
+        return out.stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def environment() -> dict:
+    """Machine, versions and flags: every results file carries them."""
+    import jax
+    import jaxlib
+    import mpmath
+
+    from . import __version__
+
+    try:
+        affinity = len(os.sched_getaffinity(0))
+    except AttributeError:
+        affinity = os.cpu_count()
+    return {
+        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "machine": {"cpu": _cpu_model(), "cores": os.cpu_count(), "usable_cores": affinity,
+                    "simd": _cpu_flags(), "platform": platform.platform(),
+                    "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+                    "jax_devices": [str(d) for d in jax.devices()]},
+        "versions": {"python": platform.python_version(), "accuracy": __version__, "jax": jax.__version__,
+                     "jaxlib": jaxlib.__version__, "numpy": np.__version__, "mpmath": mpmath.__version__,
+                     "mpmath_backend": mpmath.libmp.BACKEND},
+        "git_commit": _git_commit(),
+        "xla_flags": os.environ.get("XLA_FLAGS", ""),
+    }
+
+
+# -- timing -------------------------------------------------------------------------------
+
+def _block(x):
+    import jax
+
+    return jax.block_until_ready(x)
+
+
+def _inputs(cfg: BenchConfig, scanlines: int, n_sets: int):
+    from . import samples
+
+    sets = []
+    for j in range(n_sets):
+        na, nb, light, _ = samples.scanlines(scanlines, seed=cfg.seed + 1000 * j + scanlines)
+        sets.append((na, nb, light))
+    return sets
+
+
+class Interleaved:
+    """Candidates timed in rounds, one run of each a round, so that load falls on all alike."""
+
+    def __init__(self):
+        self.cands = {}     # name -> (callable that runs once and blocks, list of seconds)
+
+    def add(self, name, once):
+        once()                                # compile and warm up
+        once()
+        self.cands[name] = (once, [])
+
+    def run(self, rounds: int):
+        for _ in range(rounds):
+            for once, times in self.cands.values():
+                t0 = time.perf_counter()
+                once()
+                times.append(time.perf_counter() - t0)
+        return {name: _stats(times) for name, (_, times) in self.cands.items()}
+
+
+def _stats(times) -> dict:
+    t = np.asarray(times, np.float64)
+    return {"seconds": float(np.median(t)), "seconds_min": float(t.min()), "runs": int(t.size)}
+
+
+def _rotating(run, argsets, block=True):
+    state = {"i": 0}
+
+    def once():
+        a = argsets[state["i"] % len(argsets)]
+        state["i"] += 1
+        out = run(*a)
+        if block:
+            _block(out)
+        return out
+
+    return once
+
+
+# -- floors -------------------------------------------------------------------------------
+
+def _touch(buf):
+    """Stream ``buf`` through the caches (read and write), evicting what was there."""
+    buf += 1.0
+
+
+def floors(shape, dtype: str, cfg: BenchConfig) -> dict:
+    """Seconds to write an array of ``shape`` and ``dtype``, in four regimes (see module doc)."""
+    import jax
+    import jax.numpy as jnp
+
+    from . import backends
+    from .dtypes import resolve
+
+    fmt = resolve(dtype)
+    res = {}
+    with backends.precision_scope(fmt):
+        fresh = jax.jit(lambda x: jnp.full(shape, x, fmt.np_dtype))
+        donated = jax.jit(lambda buf, x: jnp.full_like(buf, x), donate_argnums=0)
+        vals = [jnp.asarray(v, fmt.np_dtype) for v in (1.0, 2.0, 3.0)]
+        state = {"buf": jnp.zeros(shape, fmt.np_dtype), "i": 0}
+
+        def once_fresh():
+            state["i"] += 1
+            _block(fresh(vals[state["i"] % 3]))
+
+        def once_warm():
+            state["i"] += 1
+            state["buf"] = donated(state["buf"], vals[state["i"] % 3])
+            _block(state["buf"])
+
+        host = np.empty(shape, fmt.np_dtype)
+
+        def once_numpy():
+            state["i"] += 1
+            host.fill(state["i"] % 3)
+
+        bench = Interleaved()
+        bench.add("fresh", once_fresh)
+        bench.add("warm", once_warm)
+        bench.add("numpy", once_numpy)
+        got = bench.run(max(cfg.repeats, 5))
+        evict = np.zeros(cfg.cold_bytes // 8)
+        cold = []
+        for _ in range(max(cfg.repeats // 2, 3)):
+            _touch(evict)
+            t0 = time.perf_counter()
+            once_warm()
+            cold.append(time.perf_counter() - t0)
+        got["cold"] = _stats(cold)
+    for name, st in got.items():
+        res[name] = st
+    return res
+
+
+# -- methods ------------------------------------------------------------------------------
+
+def _pixels(scanlines, k):
+    return scanlines * (k + 1)
+
+
+def _record(method, backend, dtype, scanlines, k, st, floor, extra=None) -> dict:
+    px = _pixels(scanlines, k)
+    rec = {"method": method, "backend": backend, "dtype": dtype, "scanlines": scanlines, "k": k,
+           "seconds": st["seconds"], "seconds_min": st["seconds_min"], "runs": st["runs"],
+           "pixels_per_second": px / st["seconds"]}
+    if floor:
+        rec["floor_ratio"] = st["seconds"] / floor["fresh"]["seconds"]
+        rec["floor_ratio_warm"] = st["seconds"] / floor["warm"]["seconds"]
+        rec["floor_ratio_cold"] = st["seconds"] / floor["cold"]["seconds"]
+    else:
+        rec["floor_ratio"] = None
+    rec.update(extra or {})
+    return rec
+
+
+def time_methods(cfg: BenchConfig, methods_, dtype: str, backend: str, floor, log) -> list:
+    from . import shading
+
+    sets = _inputs(cfg, cfg.scanlines, cfg.input_sets)
+    S, k = cfg.scanlines, cfg.k
+    bench = Interleaved()
+    ends = {}
+    for m in methods_:
+        pipes = [shading.pipeline(m, *s, k, dtype=dtype, backend=backend) for s in sets]
+        run = pipes[0][0]
+        bench.add(m, _rotating(run, [p[1] for p in pipes], block=backend == "jax"))
+        ends[m] = (lambda m=m: [shading.shade(m, *s, k, dtype=dtype, backend=backend) for s in sets[:1]])
+    rounds = cfg.repeats if backend == "jax" else cfg.numpy_repeats
+    got = bench.run(rounds)
+    recs = []
+    for m in methods_:
+        e2e = Interleaved()
+        e2e.cands["shade"] = (ends[m], [])
+        ends[m]()
+        st_e2e = e2e.run(max(1, min(3, rounds)))["shade"]
+        floor_b = floor if backend == "jax" else _numpy_floor(floor)
+        rec = _record(m, backend, dtype, S, k, got[m], floor_b,
+                      {"seconds_shade": st_e2e["seconds"], "timed": "shading.pipeline"})
+        recs.append(rec)
+        log(_row(rec))
+    return recs
+
+
+def _numpy_floor(floor):
+    """The numpy backend writes with numpy: its floor is numpy's fill, in every column."""
+    if not floor:
+        return floor
+    f = dict(floor)
+    f["fresh"] = f["numpy"]
+    return f
+
+
+# -- scaling ------------------------------------------------------------------------------
+
+def fit_exponent(sizes, seconds) -> dict:
+    """Least-squares slope of log(seconds) on log(size): the power-law exponent."""
+    x, y = np.log(np.asarray(sizes, float)), np.log(np.asarray(seconds, float))
+    slope, icpt = np.polyfit(x, y, 1)
+    hi = slice(len(x) // 2, None)
+    slope_hi = np.polyfit(x[hi], y[hi], 1)[0] if len(x[hi]) >= 2 else slope
+    return {"exponent": float(slope), "exponent_upper_half": float(slope_hi)}
+
+
+def scaling(cfg: BenchConfig, log) -> dict:
+    from . import shading
+
+    out = {}
+    for m in cfg.scaling_methods:
+        for axis, values in (("k", cfg.scaling_k), ("scanlines", cfg.scaling_s)):
+            bench = Interleaved()
+            for v in values:
+                S, k = (cfg.scanlines, v) if axis == "k" else (v, cfg.k)
+                sets = _inputs(cfg, S, 2)
+                pipes = [shading.pipeline(m, *s, k, dtype="float32") for s in sets]
+                bench.add(v, _rotating(pipes[0][0], [p[1] for p in pipes]))
+            got = bench.run(cfg.repeats)
+            secs = [got[v]["seconds"] for v in values]
+            fit = fit_exponent(values, secs)
+            out[f"{m}/{axis}"] = {"method": m, "axis": axis, "values": list(values), "seconds": secs,
+                                  "fixed": {"scanlines": cfg.scanlines} if axis == "k" else {"k": cfg.k},
+                                  **fit}
+            log(f"  scaling {m} vs {axis}: exponent {fit['exponent']:.3f} "
+                f"(upper half {fit['exponent_upper_half']:.3f})")
+    return out
+
+
+# -- ground truth -------------------------------------------------------------------------
+
+def time_truth(cfg: BenchConfig, log) -> list:
+    import mpmath
+
+    from . import truth
+
+    prec = mpmath.libmp.dps_to_prec(cfg.truth_digits)
+    recs = []
+    for m in cfg.truth_methods:
+        for fast, S in ((True, cfg.truth_scanlines), (False, cfg.truth_plain_scanlines)):
+            (na, nb, light), = _inputs(cfg, S, 1)
+            t0 = time.perf_counter()
+            truth.shade(m, na, nb, light, cfg.truth_k, prec=prec, fast=fast)
+            dt = time.perf_counter() - t0
+            rec = {"method": m, "fast": fast, "digits": cfg.truth_digits, "prec_bits": prec,
+                   "scanlines": S, "k": cfg.truth_k, "seconds": dt,
+                   "pixels_per_second": _pixels(S, cfg.truth_k) / dt, "processes": 1}
+            recs.append(rec)
+            log(f"  truth {m:<10} {'fast ' if fast else 'plain'} {cfg.truth_digits} digits: "
+                f"{rec['pixels_per_second']:>12,.0f} px/s on one core")
+    return recs
+
+
+# -- report -------------------------------------------------------------------------------
+
+def _row(rec) -> str:
+    fr = rec.get("floor_ratio")
+    frs = "   -  " if fr is None else f"{fr:6.2f}"
+    frw = rec.get("floor_ratio_warm")
+    frc = rec.get("floor_ratio_cold")
+    extra = "" if frw is None else f"  warm {frw:6.2f}  cold {frc:6.2f}"
+    return (f"  {rec['method']:<16} {rec['backend']:<6} {rec['dtype']:<9} {rec['seconds'] * 1e3:9.2f} ms "
+            f"{rec['pixels_per_second'] / 1e6:9.1f} Mpx/s  floor x{frs}{extra}")
+
+
+def inner_loop(records) -> list:
+    """De Moivre against Phong, per backend and dtype, from the method records."""
+    out = []
+    by = {(r["method"], r["backend"], r["dtype"]): r for r in records}
+    for (m, b, d), r in sorted(by.items()):
+        if m != "demoivre" or ("phong", b, d) not in by:
+            continue
+        p = by[("phong", b, d)]
+        out.append({"backend": b, "dtype": d, "demoivre_seconds": r["seconds"], "phong_seconds": p["seconds"],
+                    "demoivre_over_phong": r["seconds"] / p["seconds"],
+                    "faster": "demoivre" if r["seconds"] < p["seconds"] else "phong"})
+    return out
+
+
+def markdown(result: dict) -> str:
+    """paper/performance.md, generated from a benchmark's JSON: no number typed in."""
+    env, c = result["environment"], result["config"]
+    L = ["# Performance", "",
+         f"Generated by `accuracy bench` from `{result.get('json_path', 'its JSON')}`; do not edit by hand.",
+         "",
+         f"- machine: {env['machine']['cpu']}, {env['machine']['cores']} cores "
+         f"(SIMD: {', '.join(env['machine']['simd']) or 'unknown'}); load average at start "
+         f"{', '.join(f'{x:.2f}' for x in (env['machine'].get('load_average') or []))}",
+         f"- versions: " + ", ".join(f"{k} {v}" for k, v in env["versions"].items()),
+         f"- commit {env.get('git_commit')}, {env['date']}; XLA_FLAGS='{env.get('xla_flags', '')}'",
+         f"- grid: {c['scanlines']} scanlines x {c['k'] + 1} samples; median of {c['repeats']} interleaved "
+         f"rounds (jax), {c['numpy_repeats']} (numpy), inputs rotating over {c['input_sets']} sets",
+         "- timed: `shading.pipeline` (setup + kernel + fallback, compiled); `shade` adds input checks,",
+         "  the non-finite check and the host copy (column e2e)",
+         ""]
+    L += ["## Floors: writing the output once", "",
+          "| dtype | jitted, fresh buffer | warm (donated, in cache) | cold (after "
+          f"{c['cold_bytes'] // 2 ** 20} MB traffic) | numpy fill |", "|---|---|---|---|---|"]
+    for d, f in result["floors"].items():
+        L.append(f"| {d} | {f['fresh']['seconds'] * 1e3:.3f} ms | {f['warm']['seconds'] * 1e3:.3f} ms | "
+                 f"{f['cold']['seconds'] * 1e3:.3f} ms | {f['numpy']['seconds'] * 1e3:.3f} ms |")
+    L += ["", "`floor_ratio` is seconds over the fresh-buffer floor (the kernels write fresh outputs "
+          "too); numpy-backend ratios are over numpy's fill.", ""]
+    L += ["## Methods", "", "| method | backend | dtype | ms | e2e ms | Mpx/s | floor_ratio | warm | cold |",
+          "|---|---|---|---|---|---|---|---|---|"]
+    for r in result["records"]:
+        fr = lambda key: "-" if r.get(key) is None else f"{r[key]:.2f}"  # noqa: E731
+        L.append(f"| {r['method']} | {r['backend']} | {r['dtype']} | {r['seconds'] * 1e3:.2f} | "
+                 f"{r.get('seconds_shade', float('nan')) * 1e3:.1f} | {r['pixels_per_second'] / 1e6:.1f} | "
+                 f"{fr('floor_ratio')} | {fr('floor_ratio_warm')} | {fr('floor_ratio_cold')} |")
+    L += ["", "## The paper's inner-loop argument, measured", "",
+          "| backend | dtype | De Moivre ms | Phong ms | De Moivre / Phong | faster |", "|---|---|---|---|---|---|"]
+    for r in result["inner_loop"]:
+        L.append(f"| {r['backend']} | {r['dtype']} | {r['demoivre_seconds'] * 1e3:.2f} | "
+                 f"{r['phong_seconds'] * 1e3:.2f} | {r['demoivre_over_phong']:.2f} | {r['faster']} |")
+    L += ["", "## Scaling (jax, float32)", "", "| method | axis | values | exponent | upper half |",
+          "|---|---|---|---|---|"]
+    for s in result["scaling"].values():
+        L.append(f"| {s['method']} | {s['axis']} | {', '.join(map(str, s['values']))} | "
+                 f"{s['exponent']:.3f} | {s['exponent_upper_half']:.3f} |")
+    L += ["", "## Ground truth, one core", "", "| method | path | digits | scanlines x k | px/s |",
+          "|---|---|---|---|---|"]
+    for r in result["truth"]:
+        L.append(f"| {r['method']} | {'fast (truth_fast)' if r['fast'] else 'plain mpmath'} | {r['digits']} | "
+                 f"{r['scanlines']} x {r['k']} | {r['pixels_per_second']:,.0f} |")
+    L.append("")
+    return "\n".join(L)
+
+
+# -- the run ------------------------------------------------------------------------------
+
+def run_bench(cfg: BenchConfig, log=print, truth=True, do_scaling=True) -> dict:
+    from .methods import METHODS
+
+    methods_ = cfg.methods or tuple(METHODS)
+    env = environment()
+    log(f"# accuracy bench: {cfg.scanlines} scanlines x {cfg.k + 1} samples on {env['machine']['cpu']} "
+        f"({env['machine']['cores']} cores), jax {env['versions']['jax']}")
+    shape = (1, cfg.scanlines, cfg.k + 1)
+    fl, recs = {}, []
+    for d in cfg.dtypes:
+        fl[d] = floors(shape, d, cfg)
+        f = fl[d]
+        log(f"floor {d}: fresh {f['fresh']['seconds'] * 1e3:.3f} ms, warm {f['warm']['seconds'] * 1e3:.3f} ms, "
+            f"cold {f['cold']['seconds'] * 1e3:.3f} ms, numpy fill {f['numpy']['seconds'] * 1e3:.3f} ms")
+        for b in cfg.backends:
+            recs += time_methods(cfg, methods_, d, b, fl[d], log)
+    result = {"environment": env, "config": _config_dict(cfg), "floors": fl, "records": recs,
+              "inner_loop": inner_loop(recs)}
+    for r in result["inner_loop"]:
+        log(f"  De Moivre / Phong ({r['backend']}, {r['dtype']}): {r['demoivre_over_phong']:.2f} "
+            f"-> {r['faster']} is faster")
+    result["scaling"] = scaling(cfg, log) if do_scaling else {}
+    result["truth"] = time_truth(cfg, log) if truth else []
+    return result
+
+
+def _config_dict(cfg: BenchConfig) -> dict:
+    from dataclasses import asdict
+
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(cfg).items()}
+
+
+def _csv(text):
+    return tuple(x for x in text.split(",") if x)
+
+
+def main(args) -> int:
+    if args.report:
+        result = json.loads(Path(args.report).read_text())
+        result["json_path"] = args.report
+        text = markdown(result)
+        if args.markdown:
+            Path(args.markdown).write_text(text)
+        else:
+            print(text)
+        return 0
+    kw = dict(QUICK) if args.quick else {}
+    for name in ("scanlines", "k", "repeats"):
+        if getattr(args, name) is not None:
+            kw[name] = getattr(args, name)
+    from .backends import BACKENDS
+    from .dtypes import DTYPES
+    from .methods import METHODS
+
+    for name, valid in (("methods", METHODS), ("backends", BACKENDS), ("dtypes", DTYPES)):
+        if getattr(args, name):
+            vals = _csv(getattr(args, name))
+            bad = [v for v in vals if v not in valid]
+            if bad:
+                raise ValueError(f"--{name}: unknown {', '.join(bad)}; valid: {', '.join(valid)}")
+            kw[name] = vals
+    cfg = BenchConfig(**kw)
+    result = run_bench(cfg, truth=not args.no_truth, do_scaling=not args.no_scaling)
+    if args.json:
+        path = Path(args.json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        result["json_path"] = str(path)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(json.dumps(result, indent=1))
+        tmp.replace(path)
+        print(f"wrote {path}")
+    if args.markdown:
+        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.markdown).write_text(markdown(result))
+        print(f"wrote {args.markdown}")
+    return 0
+
+
+def register(subparsers):
+    p = subparsers.add_parser("bench", help="time every method and ground truth against the floor")
+    p.add_argument("--quick", action="store_true", help="a small grid, few repeats (a smoke run)")
+    p.add_argument("--json", metavar="FILE", help="write the records here (e.g. results/bench.json)")
+    p.add_argument("--markdown", metavar="FILE", help="write the tables here (e.g. paper/performance.md)")
+    p.add_argument("--report", metavar="FILE", help="only render tables from an earlier --json file")
+    p.add_argument("--methods", help="comma-separated (default: all)")
+    p.add_argument("--backends", help="comma-separated (default: jax,numpy)")
+    p.add_argument("--dtypes", help="comma-separated (default: all four)")
+    p.add_argument("--scanlines", type=int)
+    p.add_argument("--k", type=int)
+    p.add_argument("--repeats", type=int)
+    p.add_argument("--no-truth", action="store_true", help="skip the ground-truth timing")
+    p.add_argument("--no-scaling", action="store_true", help="skip the k and S scaling runs")
+    p.set_defaults(func=main)
+
+
+if __name__ == "__main__":
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="accuracy bench")
+    register(ap.add_subparsers(dest="command", required=True))
+    a = ap.parse_args(["bench"] + sys.argv[1:])
+    sys.exit(a.func(a))

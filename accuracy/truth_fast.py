@@ -1,0 +1,202 @@
+"""Fast ground truth for the rotation curves: exact integer recurrences between setups.
+
+The exact value of every slerp-family method is a sequence x(n), n = 0..k, that obeys a
+three-term recurrence with per-scanline constants (``accuracy.truth``'s closed forms):
+
+- ``slerp``     x(n) = Ia cos(n phi) + It sin(n phi), phi = theta / k:
+                x(n+1) = 2 cos(phi) x(n) - x(n-1)
+- ``power``     x(n) = Ia Re(Z^n) + It Im(Z^n), Z = p + iq  (so x(n) = Re((Ia - i It) Z^n)):
+                x(n+1) = 2p x(n) - (p^2 + q^2) x(n-1)
+- ``two_term``  x(n+1) = 2p x(n) - x(n-1), x(0) = Ia, x(1) = Ia p + It q (its definition)
+
+So per scanline a few high-precision numbers are computed in mpmath (x(0), x(1), the
+coefficients; one ``cos_sin`` for slerp), and the samples follow by fixed-point
+arithmetic on Python integers: every value is an integer X with x = X 2^(e-F), where
+2^e bounds the curve's amplitude. Each step is one or two integer products and a
+floor shift, vectorized across scanlines with numpy object arrays.
+
+Error (why F = prec + 3 bitlen(k) + 24 is enough). Scale so the amplitude
+A = max(|x(0)|, |x(1)|, |Ia|, |It|) is below 1. The recurrence's Green's function is
+g(m) = r^(m-1) sin(m a) / sin(a), r = |Z| (g(m) = m r^(m-1) when sin a = 0), so
+|g(m)| <= m r^(m-1) whatever the angle, even near theta = 0 or pi, and every sample is
+|x(n)| <= (2n+1) r^n. The computed X(n) obey the recurrence with the coefficients
+rounded to 2^-F and a floor error of one unit a step: the error is driven by local
+errors |d(j)| <= (3 |x|max + 1) 2^-F <= 8 k r^j 2^-F, and e(n) = sum_j d(j) g(n-j).
+With r^-k <= 2^16 (checked; otherwise the plain path is used) that is
+|e(n)| <= 8 k^3 2^16 2^-F r^n <= 2^-(prec+5) r^n: below the plain path's own rounding
+at ``prec`` bits, which is what makes the float64 results the same
+(tests/test_truth_fast.py compares them with plain mpmath).
+No anchors are needed: the guard bits grow with log k, at almost no cost.
+
+Source of the idea: the Chebyshev recurrence for cos(n phi) (Goertzel's algorithm;
+Gentleman, Computer Journal 12(2), 1969, for its error), here in exact arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import mpmath
+import numpy as np
+
+FORMS = ("slerp", "power", "two_term")
+SHRINK_BITS = 16          # largest allowed loss of amplitude, r^-k <= 2^16
+SMALL_GROUP = 6           # fewer curves than this: a plain Python loop is faster
+
+
+def frac_bits(prec: int, k: int) -> int:
+    """F: the fixed-point scale 2^-F that keeps a k-step curve within 2^-(prec+6)."""
+    return int(prec) + 3 * int(k).bit_length() + SHRINK_BITS + 8
+
+
+@lru_cache(maxsize=64)
+def _context(prec: int):
+    ctx = mpmath.mp.clone()
+    ctx.prec = prec
+    return ctx
+
+
+@dataclass(frozen=True)
+class Curve:
+    """x(n+1) = (P x(n) - Q x(n-1)) 2^-F, in integers; x = X 2^(scale - F)."""
+    k: int
+    frac: int          # F
+    scale: int         # e
+    x0: int
+    x1: int
+    p: int
+    q: int | None      # None: Q is exactly 1 (one product a step)
+    bits: int = 0      # a bound on the bit length of every X(n)
+
+    @property
+    def key(self):
+        return (self.k, self.frac, self.q is None)
+
+
+def _to_int(hp, v, shift: int) -> int:
+    """round(v 2^shift) as a Python integer."""
+    return int(hp.nint(hp.ldexp(v, shift)))
+
+
+def plan(m, f, k: int, prec: int):
+    """The integer recurrence for method ``m``'s exact curve on one channel, or None.
+
+    ``f`` holds the scanline's exact fields (mpf at ``prec`` bits: wa, wt, theta,
+    angles, ops), as ``accuracy.truth`` builds them. None where the fast path does not
+    apply (another closed form, two_term with |p| > 1, power with a shrinking |Z|).
+    """
+    if m.exact not in FORMS:
+        return None
+    F = frac_bits(prec, k)
+    growth = 0.0
+    hp = _context(F + 32)
+    wa, wt = hp.mpf(f["wa"]), hp.mpf(f["wt"])
+    if m.exact == "slerp":
+        c, s = hp.cos_sin(hp.mpf(f["theta"]) / k)
+        x1, pp, qq = wa * c + wt * s, 2 * c, None
+    else:
+        p, q = (hp.mpf(v) for v in m.exact_params(f["angles"], f["ops"]))
+        x1, pp = wa * p + wt * q, 2 * p
+        if m.exact == "two_term":
+            if abs(p) > 1:
+                return None
+            qq = None
+        else:
+            qq = p * p + q * q
+            if qq != 1:
+                growth = 0.5 * k * math.log2(float(qq)) if float(qq) > 0 else -math.inf
+                if growth < -SHRINK_BITS or growth > 900:
+                    return None
+    amp = max(abs(wa), abs(wt), abs(x1))
+    pq = _to_int(hp, pp, F), None if qq is None else _to_int(hp, qq, F)
+    bits = F + (2 * k + 1).bit_length() + 2 + max(0, math.ceil(growth))
+    if amp == 0:
+        return Curve(k, F, 0, 0, 0, *pq, bits)
+    e = int(hp.mag(amp))                       # 2^(e-2) <= amp <= 2^e
+    return Curve(k, F, e, _to_int(hp, wa, F - e), _to_int(hp, x1, F - e), *pq, bits)
+
+
+def _run_one(c: Curve) -> list:
+    x0, x1, p, q, F = c.x0, c.x1, c.p, c.q, c.frac
+    out = [x0, x1]
+    add = out.append
+    if q is None:
+        for _ in range(c.k - 1):
+            x0, x1 = x1, ((p * x1) >> F) - x0
+            add(x1)
+    else:
+        for _ in range(c.k - 1):
+            x0, x1 = x1, (p * x1 - q * x0) >> F
+            add(x1)
+    return out[: c.k + 1]
+
+
+def _run_group(curves) -> np.ndarray:
+    """(k+1, m) object array of X(n) for curves sharing k, F and the form of Q."""
+    k, F = curves[0].k, curves[0].frac
+    out = np.empty((k + 1, len(curves)), dtype=object)
+    if len(curves) < SMALL_GROUP:
+        for j, c in enumerate(curves):
+            out[:, j] = _run_one(c)
+        return out
+    x0 = np.array([c.x0 for c in curves], dtype=object)
+    x1 = np.array([c.x1 for c in curves], dtype=object)
+    p = np.array([c.p for c in curves], dtype=object)
+    out[0] = x0
+    if k >= 1:
+        out[1] = x1
+    if curves[0].q is None:
+        for n in range(2, k + 1):
+            x0, x1 = x1, ((p * x1) >> F) - x0
+            out[n] = x1
+    else:
+        q = np.array([c.q for c in curves], dtype=object)
+        for n in range(2, k + 1):
+            x0, x1 = x1, (p * x1 - q * x0) >> F
+            out[n] = x1
+    return out
+
+
+FLOAT_BITS = 1000     # float(int) overflows past 2^1024
+
+
+def _to_float(block, shifts, widest):
+    """float64(X 2^shift), correctly rounded, for a (k+1, m) object array of integers."""
+    extra = widest - FLOAT_BITS
+    if extra > 0:
+        # cut to FLOAT_BITS bits rounding to odd, so that the float rounding after it is
+        # still a correct rounding of X (the sticky bit keeps ties from being broken)
+        mask = (1 << extra) - 1
+        block = np.frompyfunc(lambda x: (x >> extra) | int((x & mask) != 0), 1, 1)(block)
+        shifts = shifts + extra
+    return np.ldexp(block.astype(np.float64), shifts[None, :])
+
+
+def evaluate(curves, *, ctx=None, as_mpf=False):
+    """The samples of each curve: a list of float64 arrays (k+1,), or of mpf lists.
+
+    Curves with the same (k, F, form) are run together. float64 values are correctly
+    rounded from the integers (Python's int -> float is, and the power-of-two scale is
+    exact); with ``as_mpf`` they are mpf in ``ctx``, rounded to its precision.
+    """
+    results = [None] * len(curves)
+    groups: dict = {}
+    for i, c in enumerate(curves):
+        groups.setdefault(c.key, []).append(i)
+    for idx in groups.values():
+        block = _run_group([curves[i] for i in idx])
+        if as_mpf:
+            for j, i in enumerate(idx):
+                sh = curves[i].scale - curves[i].frac
+                results[i] = [ctx.ldexp(ctx.mpf(int(x)), sh) for x in block[:, j]]
+        else:
+            vals = _to_float(block, np.array([curves[i].scale - curves[i].frac for i in idx]),
+                             max(curves[i].bits for i in idx))
+            for j, i in enumerate(idx):
+                results[i] = vals[:, j]
+    return results
+
+
+__all__ = ["FORMS", "Curve", "plan", "evaluate", "frac_bits"]

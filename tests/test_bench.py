@@ -1,0 +1,105 @@
+"""The benchmark runs and writes well-formed records; the fast kernel layout keeps every rounding.
+
+No test here asserts a time: the benchmark is a measurement.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from accuracy import backends, bench, cli, methods, samples, shading
+
+RECURRENCES = [m for m, v in methods.METHODS.items() if v.recurrence]
+
+
+def _with_scan_recur(monkeypatch):
+    shading._jitted.cache_clear()
+    monkeypatch.setattr(backends, "_jax_recur", backends._jax_scan_recur)
+
+
+@pytest.mark.parametrize("dtype,ks", [("float32", (1, 2, 17)), ("bfloat16", (17,))])
+def test_tiled_recurrence_is_bitwise_the_scan(monkeypatch, dtype, ks):
+    na, nb, light, _ = samples.scanlines(9, seed=2)
+    cases = [(m, k) for m in RECURRENCES for k in ks]
+    tiled = [shading.shade(m, na, nb, light, k, dtype=dtype) for m, k in cases]
+    _with_scan_recur(monkeypatch)
+    try:
+        for (m, k), t in zip(cases, tiled):
+            np.testing.assert_array_equal(t, shading.shade(m, na, nb, light, k, dtype=dtype),
+                                          err_msg=f"{m} k={k}")
+    finally:
+        shading._jitted.cache_clear()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("dtype", ["float16", "bfloat16", "float32", "float64"])
+def test_tiled_recurrence_is_bitwise_the_scan_everywhere(monkeypatch, dtype):
+    na, nb, light, _ = samples.scanlines(37, seed=3)
+    view = samples.sphere(np.random.default_rng(1), 37)
+    cases = [((m, k), {}) for m in RECURRENCES for k in (1, 2, 3, 15, 16, 17, 33, 100)]
+    cases += [((m, np.arange(1, 38)), {}) for m in RECURRENCES]
+    cases += [((m, 33), dict(view=view, shininess=8.0, eps=0.3, fallback="phong")) for m in RECURRENCES]
+    tiled = [shading.shade(m, na, nb, light, k, dtype=dtype, **kw) for (m, k), kw in cases]
+    _with_scan_recur(monkeypatch)
+    try:
+        for ((m, k), kw), t in zip(cases, tiled):
+            np.testing.assert_array_equal(t, shading.shade(m, na, nb, light, k, dtype=dtype, **kw))
+    finally:
+        shading._jitted.cache_clear()
+
+
+def test_pipeline_gives_what_shade_gives():
+    na, nb, light, _ = samples.scanlines(5, seed=4)
+    for backend in ("jax", "numpy"):
+        run, args = shading.pipeline("demoivre", na, nb, light, 12, backend=backend)
+        out, _ = run(*args)
+        np.testing.assert_array_equal(np.asarray(out)[0],
+                                      shading.shade("demoivre", na, nb, light, 12, backend=backend))
+
+
+def test_fit_exponent_recovers_a_power_law():
+    sizes = np.array([64, 128, 256, 512])
+    fit = bench.fit_exponent(sizes, 3e-6 * sizes ** 1.25)
+    assert fit["exponent"] == pytest.approx(1.25)
+    assert fit["exponent_upper_half"] == pytest.approx(1.25)
+
+
+def test_bench_quick_json_writes_well_formed_records(tmp_path, capsys):
+    path = tmp_path / "bench.json"
+    md = tmp_path / "performance.md"
+    rc = cli.main(["bench", "--quick", "--json", str(path), "--markdown", str(md),
+                   "--methods", "demoivre,phong,chebyshev", "--dtypes", "float32",
+                   "--scanlines", "64", "--k", "32", "--repeats", "2"])
+    assert rc == 0
+    result = json.loads(path.read_text())
+    recs = result["records"]
+    assert {(r["method"], r["backend"]) for r in recs} == {
+        (m, b) for m in ("demoivre", "phong", "chebyshev") for b in ("jax", "numpy")}
+    floor = result["floors"]["float32"]
+    for r in recs:
+        for key in bench.RECORD_FIELDS:
+            assert key in r, key
+        assert (r["dtype"], r["scanlines"], r["k"]) == ("float32", 64, 32)
+        assert r["seconds"] > 0 and np.isfinite(r["seconds"])
+        assert r["pixels_per_second"] == pytest.approx(64 * 33 / r["seconds"])
+        fl = floor["fresh" if r["backend"] == "jax" else "numpy"]["seconds"]
+        assert r["floor_ratio"] == pytest.approx(r["seconds"] / fl)
+    for regime in ("fresh", "warm", "cold", "numpy"):
+        assert floor[regime]["seconds"] > 0
+    env = result["environment"]
+    assert env["machine"]["cores"] >= 1 and env["versions"]["jax"]
+    assert {r["backend"] for r in result["inner_loop"]} == {"jax", "numpy"}
+    for s in result["scaling"].values():
+        assert len(s["values"]) == len(s["seconds"]) and np.isfinite(s["exponent"])
+    assert {r["fast"] for r in result["truth"]} == {True, False}
+    assert all(r["pixels_per_second"] > 0 for r in result["truth"])
+    text = md.read_text()
+    assert "## Floors" in text and "demoivre" in text
+    # the tables regenerate from the JSON alone
+    assert cli.main(["bench", "--report", str(path)]) == 0
+    assert "## Methods" in capsys.readouterr().out
+
+
+def test_bench_rejects_unknown_names():
+    assert cli.main(["bench", "--quick", "--methods", "nope"]) == 2

@@ -1,0 +1,98 @@
+"""The fast ground truth (exact integer recurrences) against plain mpmath per sample."""
+
+import mpmath
+import numpy as np
+import pytest
+
+from accuracy import methods, samples, truth, truth_fast
+
+DIGITS50 = mpmath.libmp.dps_to_prec(50)
+FAST = [m for m, v in methods.METHODS.items() if v.exact in truth_fast.FORMS]
+
+
+def _scanlines(seed):
+    """Random scanlines, and the hard corners: theta near 0 and pi, grazing light."""
+    parts = [samples.scanlines(4, seed=seed)[:3],
+             samples.scanlines(2, theta=1e-6, seed=seed + 1)[:3],
+             samples.scanlines(2, theta=np.pi - 1e-4, seed=seed + 2)[:3],
+             samples.scanlines(2, seed=seed + 3, grazing=True)[:3]]
+    return [np.concatenate([p[i] for p in parts]) for i in range(3)]
+
+
+def test_every_slerp_family_method_takes_the_fast_path():
+    assert set(FAST) >= {"slerp", "demoivre", "demoivre-prefix", "chebyshev", "reinsch", "singleton"}
+
+
+@pytest.mark.parametrize("method", FAST)
+@pytest.mark.parametrize("k", [1, 2, 37])
+def test_float64_equals_plain_mpmath(method, k):
+    na, nb, light = _scanlines(seed=10 + k)
+    for setup in ("acos", "maclaurin:3"):
+        fast = truth.shade(method, na, nb, light, k, setup=setup)
+        plain = truth.shade(method, na, nb, light, k, setup=setup, fast=False)
+        np.testing.assert_array_equal(fast, plain, err_msg=f"{method} {setup} k={k}")
+
+
+def test_large_k_float64_equal():
+    na, nb, light = (v[[0, 4, 6]] for v in _scanlines(seed=3))
+    for method in ("demoivre", "slerp", "chebyshev"):
+        fast = truth.shade(method, na, nb, light, 700, dtype="float64")
+        plain = truth.shade(method, na, nb, light, 700, dtype="float64", fast=False)
+        np.testing.assert_array_equal(fast, plain, err_msg=method)
+
+
+@pytest.mark.parametrize("method", ["demoivre", "slerp", "chebyshev", "singleton"])
+def test_within_1e40_of_mpmath_at_50_digits(method):
+    na, nb, light = _scanlines(seed=21)
+    k = 50
+    fast = truth.shade(method, na, nb, light, k, prec=DIGITS50, as_mpf=True)
+    plain = truth.shade(method, na, nb, light, k, prec=DIGITS50, as_mpf=True, fast=False)
+    worst = max(abs(a - b) for a, b in zip(fast.flat, plain.flat))
+    assert worst < mpmath.mpf("1e-40")
+    # in fact they agree to about the working precision (2^-169 ~ 1.3e-51): the plain
+    # path's own rounding of n alpha and r^n, a few units
+    assert worst < mpmath.mpf(2) ** (-DIGITS50 + 12)
+
+
+def test_specular_and_per_scanline_k_equal_plain():
+    na, nb, light = _scanlines(seed=5)
+    view = samples.sphere(np.random.default_rng(7), len(na))
+    kw = dict(view=view, shininess=12.0)
+    np.testing.assert_array_equal(truth.shade("demoivre", na, nb, light, 17, **kw),
+                                  truth.shade("demoivre", na, nb, light, 17, fast=False, **kw))
+    ks = np.arange(1, len(na) + 1)
+    np.testing.assert_array_equal(truth.shade("slerp", na, nb, light, ks),
+                                  truth.shade("slerp", na, nb, light, ks, fast=False))
+
+
+def test_eps_fallback_mixes_fast_and_plain_scanlines():
+    na, nb, light = _scanlines(seed=8)
+    for fb in ("constant", "phong"):
+        fast = truth.shade("demoivre", na, nb, light, 9, eps=1e-3, fallback=fb)
+        plain = truth.shade("demoivre", na, nb, light, 9, eps=1e-3, fallback=fb, fast=False)
+        np.testing.assert_array_equal(fast, plain)
+
+
+def test_where_the_fast_path_does_not_apply_it_declines():
+    ctx = truth.context(128)
+    f = {"wa": ctx.mpf(0.5), "wt": ctx.mpf(0.25), "theta": ctx.mpf(3)}
+    assert truth_fast.plan(methods.METHODS["phong"], f, 4, 128) is None
+    # two_term with |2 cos| > 2 (a 2-term Maclaurin cosine of phi = 3): the roots form
+    na, nb, light, _ = samples.scanlines(3, theta=3.0, seed=2)
+    np.testing.assert_array_equal(
+        truth.shade("chebyshev", na, nb, light, 1, setup="maclaurin:2"),
+        truth.shade("chebyshev", na, nb, light, 1, setup="maclaurin:2", fast=False))
+
+
+def test_many_scanlines_run_as_one_vectorized_group():
+    # enough curves for the numpy object-array path (truth_fast.SMALL_GROUP)
+    na, nb, light, _ = samples.scanlines(3 * truth_fast.SMALL_GROUP, seed=9)
+    np.testing.assert_array_equal(truth.shade("demoivre", na, nb, light, 24),
+                                  truth.shade("demoivre", na, nb, light, 24, fast=False))
+
+
+def test_huge_precision_converts_without_overflow():
+    # F > 1024 bits: the integers are cut (round to odd) before the float conversion
+    na, nb, light, _ = samples.scanlines(2, seed=4)
+    np.testing.assert_array_equal(truth.shade("slerp", na, nb, light, 5, prec=1200),
+                                  truth.shade("slerp", na, nb, light, 5, prec=1200, fast=False))
