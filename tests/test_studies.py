@@ -1,0 +1,115 @@
+"""The studies: their pipeline matches accuracy.shade, the remedies do what they
+claim, and the laws the quick drift sweep finds hold the declared ErrorBound of every
+method and its growth exponent (a change that makes a method less accurate fails)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import accuracy
+from accuracy import samples, truth
+from accuracy.methods import METHODS
+from accuracy.studies import _pipeline, drift, remedies, small_angle, trig_free
+from accuracy.sweep.runner import run
+
+ADAPTED = ("demoivre", "demoivre-prefix", "singleton", "chebyshev", "reinsch", "slerp")
+# growth exponents: the measured one may not exceed the declared one by more than this
+# (its 95% interval's lower end), nor, in float32, fall short of it by more than LOOSE
+# (upper end): a declared law the sweep cannot see at all is as wrong as one it overruns.
+# In float16 the law is an upper bound only: cos(phi) rounds to 1 for k >= 256 and the
+# error of the Z-methods stops growing (demoivre-prefix: about 30 u from k = 64 to 4096).
+SLACK = 0.2
+LOOSE = 0.6
+
+
+@pytest.mark.parametrize("method", ADAPTED)
+@pytest.mark.parametrize("dtype", ["float32", "float16"])
+@pytest.mark.parametrize("backend", ["numpy", "jax"])
+def test_study_pipeline_is_shade_bit_for_bit(method, dtype, backend):
+    na, nb, light, _ = samples.scanlines(5, seed=4)
+    k = np.array([3, 8, 17, 8, 1])
+    ref = accuracy.shade(method, na, nb, light, k, dtype=dtype, backend=backend)
+    got, _, _ = _pipeline.shade_kernel(remedies.VARIANTS[method][0], na, nb, light, k, dtype=dtype,
+                                       backend=backend)
+    for i, ki in enumerate(k):
+        np.testing.assert_array_equal(got[i, : ki + 1], ref[i, : ki + 1])
+
+
+@pytest.mark.parametrize("backend", ["numpy", "jax"])
+def test_remedies_remove_what_they_claim(backend):
+    na, nb, light, _ = samples.scanlines(6, seed=1, theta_range=drift.THETA_RANGE)
+    k, u = 2048, 2.0 ** -24
+    exact = truth.shade("demoivre", na, nb, light, k, dtype="float32")
+    err = {}
+    mod = {}
+    for v in ("demoivre", "renorm:16", "compensated-step", "compensated"):
+        got, re, im = _pipeline.shade_kernel(remedies.VARIANTS[v][0], na, nb, light, k, dtype="float32",
+                                             backend=backend)
+        err[v] = np.abs(got.astype(np.float64) - exact).max()
+        mod[v] = np.abs(np.hypot(re.astype(np.float64), im.astype(np.float64)) - 1).max()
+    assert mod["renorm:16"] < mod["demoivre"] / 10            # renormalizing holds |Z_n| at 1
+    assert err["compensated"] <= 32 * u < err["demoivre"] / 10  # a compensated Z: no drift left
+    assert err["compensated-step"] > err["compensated"] * 10    # the rounded Z itself is most of it
+
+
+@pytest.fixture(scope="module")
+def drift_quick(tmp_path_factory):
+    """The quick drift sweep of every registered method (the remedies are not declared)."""
+    out = tmp_path_factory.mktemp("drift")
+    return run("drift", out, quick=True, workers=2, progress=False, select={"variant": set(METHODS)})
+
+
+def test_quick_sweep_holds_every_declared_bound(drift_quick):
+    bnd = drift.bound_check(drift_quick)
+    assert set(bnd.method) == set(METHODS)
+    bad = bnd[bnd.worst_ratio > 1.0]
+    assert bad.empty, "measured error over the declared bound:\n" + bad.to_string()
+
+
+def test_quick_sweep_growth_exponents_match_declarations(drift_quick):
+    t = drift_quick
+    rows = []
+    for m, meth in METHODS.items():
+        for dt in sorted(set(t.dtype)):
+            kmax = meth.bound.k_max(dt)
+            sub = t[(t.variant == m) & (t.dtype == dt) & (t.k <= kmax)]
+            if sub.k.nunique() < 3:
+                continue            # too few k to fit below the declared k_max
+            for _, r in drift.exponents(sub).iterrows():
+                rows.append(r)
+                g = meth.bound.growth
+                assert r.ci_lo <= g + SLACK, f"{m} {dt} {r.arithmetic}: grows like k^{r.exponent:.2f}, declared {g}"
+                if dt == "float32":
+                    assert r.ci_hi >= g - LOOSE, f"{m} {dt} {r.arithmetic}: k^{r.exponent:.2f}, declared {g}"
+    assert {r.variant for r in rows} == set(METHODS)
+
+
+def test_quick_sweep_rows_carry_provenance(drift_quick):
+    for col in ("method", "dtype", "arithmetic", "truth_prec", "seed", "scanlines", "k", "git_commit",
+                "versions"):
+        assert col in drift_quick.columns and drift_quick[col].notna().all()
+    assert set(drift_quick.arithmetic) == {"numpy", "jax"}
+
+
+def test_drift_report_writes_tables_figures_and_paper(drift_quick, tmp_path):
+    paths = drift.report(drift_quick, results_dir=tmp_path / "r", figures_dir=tmp_path / "f",
+                         paper_dir=tmp_path / "p", quick=True)
+    text = (tmp_path / "p" / "drift.md").read_text()
+    assert "Growth exponents" in text and "grey level" in text
+    assert any(str(p).endswith("drift_error_vs_k.png") for p in paths)
+
+
+def test_small_angle_and_trig_free_reports_from_small_sweeps(tmp_path):
+    sa = run("small-angle", tmp_path / "sa", quick=True, workers=0, progress=False,
+             select={"setup": {"acos", "atan2"}, "dtype": {"float32"}, "fallback": {"phong"}})
+    assert set(sa.block) == {"fallback"}          # 'fallback' selects the fallback block only
+    be = small_angle.best_eps(sa)
+    # Phong's model error ~ theta^3 stands in for acos's u / theta near 0: a real eps wins
+    r = be[(be.setup == "acos") & (be.arithmetic == "numpy")].iloc[0]
+    assert r.best_eps > 0 and r.worst_error < r.worst_error_eps0 / 10
+    tf = run("trig-free", tmp_path / "tf", quick=True, workers=0, progress=False,
+             select={"dtype": {"float32"}, "k": {"16"}})
+    paths = trig_free.report(tf, results_dir=tmp_path / "r", figures_dir=tmp_path / "f",
+                             paper_dir=tmp_path / "p", quick=True)
+    assert (tmp_path / "p" / "trig_free.md").exists() and len(paths) >= 4
