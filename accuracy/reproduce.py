@@ -3,7 +3,8 @@
     accuracy reproduce [--full] [--out DIR] [--seed N] [--quiet]
 
 Steps, in order: Figure 1 (``experiments/figure1.py``), the torus of Figure 2
-(``experiments/torus.py``), the figures (``accuracy.figures``, from the tables only),
+(``experiments/torus.py``), the per-pixel operation counts of the paper's claim 2
+(``accuracy.opcount``, from the jaxprs), the figures (``accuracy.figures``, from the tables only),
 the report (``paper/README.md``, from its template and the tables). It writes
 
     DIR/results/*.parquet   tidy tables with provenance (``accuracy.provenance``)
@@ -48,6 +49,31 @@ def experiment(name: str):
     return mod
 
 
+PAPER_METHODS = ("demoivre", "slerp", "phong", "gouraud")
+
+
+def opcounts(out: Path, dtype: str = "float32"):
+    """Claim 2: per-pixel operations of each method, measured from its jaxpr (``accuracy.opcount``).
+
+    One row per (method, operation): measured and, where the method's source states one,
+    claimed count. Written to ``results/opcount.parquet``.
+    """
+    from . import opcount, provenance
+    from .methods import METHODS
+
+    rows = []
+    for name in PAPER_METHODS:
+        measured = opcount.per_pixel(name, dtype)
+        claim = METHODS[name].claimed_cost
+        for op in opcount.COLUMNS:
+            rows.append(dict(method=name, dtype=dtype, arithmetic="jaxpr (traced)", operation=op,
+                             value=float(measured[op]),
+                             claimed=float(claim[op]) if op in claim else float("nan"),
+                             claim_source=METHODS[name].claim_source))
+    return provenance.write_table(pd.DataFrame(rows), Path(out) / "results" / "opcount.parquet",
+                                  experiment="opcount", seed=None, k=(256, 512))
+
+
 def _progress(quiet: bool):
     if quiet:
         return None
@@ -78,6 +104,10 @@ def run(out=".", *, full=False, seed=0, quiet=False, log=print) -> dict:
     tables += list(torus_exp.run(cfg2, out, progress).values())
     seconds["torus"] = time.perf_counter() - t
     log(f"torus: {seconds['torus']:.1f} s")
+
+    t = time.perf_counter()
+    tables.append(opcounts(out))
+    seconds["opcount"] = time.perf_counter() - t
 
     t = time.perf_counter()
     figs = fig1.draw(out / "results", out / "figures") + fig2.draw(out / "results", out / "figures")

@@ -14,11 +14,15 @@ against truth, on a seeded sample of pixels: |pixel - exact value of its span's 
 on the rounded inputs| (``accuracy.truth.shade_terms``, mpmath), beside the method's
 declared bound (``accuracy.METHODS[m].bound``; times the shininess for specular);
 
-and the render time at 512 x 512 (cold: first call, with jit compilation; warm: the
+float16 renderings with the acos and the atan2 setup (is the rounding the recurrence's
+or the setup's?); the same comparison over a sweep of mesh resolutions (the model gap falls with the
+span angle as theta^3, Gouraud's much more slowly); and the render time at 512 x 512 (cold: first call, with jit compilation; warm: the
 median of repeats), per phase.
 
 Tables: ``torus_pixels.parquet`` (one covered pixel of one rendering a row),
-``torus_stats.parquet`` (one statistic a row), ``torus_truth.parquet`` (one sampled
+``torus_stats.parquet`` (one statistic a row), ``torus_mesh.parquet`` (one statistic of
+one mesh resolution a row), ``torus_setup.parquet`` (float16 renderings by each angle
+setup), ``torus_truth.parquet`` (one sampled
 pixel a row), ``torus_timing.parquet`` (wall-clock, the one table that is not
 reproducible bit for bit).
 """
@@ -55,7 +59,14 @@ class TorusConfig:
     # (method, dtype, backend): the paper's four methods, then rounding made visible
     renders: tuple = (("demoivre", "float32", "jax"), ("phong", "float32", "jax"),
                       ("gouraud", "float32", "jax"), ("slerp", "float32", "jax"),
-                      ("demoivre", "float16", "jax"), ("demoivre", "float16", "numpy"))
+                      ("demoivre", "float16", "jax"), ("demoivre", "float16", "numpy"),
+                      ("slerp", "float16", "jax"), ("phong", "float16", "jax"))
+    # (n_major, n_minor) meshes on which De Moivre and Gouraud are compared with Phong
+    mesh_sweep: tuple = ((12, 6), (24, 12), (48, 24), (96, 48))
+    mesh_methods: tuple = ("demoivre", "gouraud")
+    # (method, dtype, backend): rendered with each of ``setups`` to find where rounding comes from
+    setup_renders: tuple = (("demoivre", "float16", "jax"), ("slerp", "float16", "jax"))
+    setups: tuple = ("acos", "atan2")
     setup: str = "acos"
     eps: float = 0.0
     light: tuple = Lighting().light
@@ -66,10 +77,10 @@ class TorusConfig:
 
     @classmethod
     def full(cls, **kw):
-        extra = (("demoivre", "float32", "numpy"), ("phong", "float16", "jax"),
-                 ("slerp", "float16", "jax"), ("demoivre", "bfloat16", "jax"),
+        extra = (("demoivre", "float32", "numpy"), ("demoivre", "bfloat16", "jax"),
                  ("demoivre", "float64", "numpy"))
-        return cls(**{"renders": cls.renders + extra, "truth_pixels": 512, "timing_repeats": 7, **kw})
+        return cls(**{"renders": cls.renders + extra, "truth_pixels": 512, "timing_repeats": 7,
+                      "mesh_sweep": cls.mesh_sweep + ((192, 96),), **kw})
 
     @property
     def mesh(self):
@@ -115,6 +126,63 @@ def _truth_rows(cfg, frame, rng):
                                  within_bound=bool(abs(got - float(value)) <= t_bound),
                                  ulps=int(metrics.ulps(np.asarray(got).astype(accuracy.FORMATS[frame.dtype].np_dtype),
                                                        float(value), frame.dtype))))
+    return rows
+
+
+def mesh_rows(cfg: TorusConfig, progress=None) -> list:
+    """Per mesh resolution: each of ``mesh_methods`` (float32, jax) against Phong on that mesh."""
+    rows = []
+    bar = progress(total=len(cfg.mesh_sweep), desc="torus meshes") if progress else None
+    for nu, nv in cfg.mesh_sweep:
+        sub = dataclasses.replace(cfg, n_major=nu, n_minor=nv)
+        ref = _render(sub, "phong", "float32", "jax")
+        for method in cfg.mesh_methods:
+            f = _render(sub, method, "float32", "jax")
+            both = f.covered & ref.covered
+            base = dict(method=method, dtype="float32", arithmetic="jax-jit", n_major=nu, n_minor=nv,
+                        triangles=2 * nu * nv, width=cfg.width, height=cfg.height)
+            for term in ("diffuse", "specular", "intensity"):
+                d = np.abs(getattr(f, term)[both] - getattr(ref, term)[both])
+                rows.append(dict(base, term="image" if term == "intensity" else term,
+                                 metric="max |x - phong|", value=float(d.max())))
+            rows.append(dict(base, term="image", metric="share of 8-bit values != phong",
+                             value=float((f.grey[both] != ref.grey[both]).mean())))
+            a, b = f.calls[0].na, f.calls[0].nb
+            if f.calls[0].normalize:
+                cos = np.clip((a * b).sum(1) / np.linalg.norm(a, axis=1) / np.linalg.norm(b, axis=1), -1, 1)
+                rows.append(dict(base, term="scene", metric="median span angle (deg)",
+                                 value=float(np.median(np.degrees(np.arccos(cos))))))
+        if bar:
+            bar.update()
+    if bar:
+        bar.close()
+    # the order of convergence to Phong: slope of log(max diffuse gap) against log(n_major)
+    df = pd.DataFrame(rows)
+    for method in cfg.mesh_methods:
+        g = df[(df.method == method) & (df.term == "diffuse") & (df.metric == "max |x - phong|")]
+        slope = np.polyfit(np.log(g.n_major.to_numpy(float)), np.log(g.value.to_numpy()), 1)[0]
+        rows.append(dict(method=method, dtype="float32", arithmetic="jax-jit", n_major=-1, n_minor=-1,
+                         triangles=-1, width=cfg.width, height=cfg.height, term="fit",
+                         metric="exponent of max |diffuse - phong| in n_major", value=float(slope)))
+    return rows
+
+
+def setup_rows(cfg: TorusConfig) -> list:
+    """Each of ``setup_renders`` with each angle setup, against Phong (float32, jax)."""
+    ref = _render(cfg, *REFERENCE)
+    rows = []
+    for method, dtype, backend in cfg.setup_renders:
+        for setup in cfg.setups:
+            f = _render(dataclasses.replace(cfg, setup=setup), method, dtype, backend)
+            both = f.covered & ref.covered
+            base = dict(method=method, dtype=dtype, arithmetic=ARITHMETIC[backend], setup=setup)
+            for term in ("diffuse", "specular", "intensity"):
+                d = np.abs(getattr(f, term)[both] - getattr(ref, term)[both])
+                name = "image" if term == "intensity" else term
+                rows.append(dict(base, term=name, metric="max |x - phong|", value=float(d.max())))
+                rows.append(dict(base, term=name, metric="mean |x - phong|", value=float(d.mean())))
+            rows.append(dict(base, term="image", metric="share of 8-bit values != phong",
+                             value=float((f.grey[both] != ref.grey[both]).mean())))
     return rows
 
 
@@ -189,6 +257,8 @@ def run(cfg: TorusConfig, out: Path, progress=None) -> dict:
         "stats": provenance.write_table(pd.DataFrame(stats), res / "torus_stats.parquet", **prov),
         "truth": provenance.write_table(pd.DataFrame(truth_rows), res / "torus_truth.parquet", **prov),
         "timing": provenance.write_table(pd.DataFrame(timing), res / "torus_timing.parquet", **prov),
+        "setup": provenance.write_table(pd.DataFrame(setup_rows(cfg)), res / "torus_setup.parquet", **prov),
+        "mesh": provenance.write_table(pd.DataFrame(mesh_rows(cfg, progress)), res / "torus_mesh.parquet", **prov),
     }
 
 

@@ -54,6 +54,32 @@ def _figure(fig_rel, name, caption) -> str:
     return f"![{caption}]({fig_rel}/{name})\n\n*{caption}*"
 
 
+def ops_section(ops) -> str:
+    """Claim 2: the per-pixel operation counts, measured from each kernel's jaxpr."""
+    methods = list(dict.fromkeys(ops.method))
+    cols = list(dict.fromkeys(ops.operation))
+    rows = []
+    for m in methods:
+        g = ops[ops.method == m].set_index("operation")
+        claim = ", ".join(f"{op} {int(g.claimed[op])}" for op in cols if np.isfinite(g.claimed[op]))
+        rows.append([m] + [num(g.value[op]) for op in cols] + [claim or "-"])
+    demo = ops[ops.method == "demoivre"].set_index("operation").value
+    return f"""## Claim 2: the cost per pixel
+
+Counted, not typed in: each kernel is traced by JAX for one scanline at k = 256 and 512
+and every primitive of the jaxpr counted; the per-pixel cost is the marginal count, so the
+per-scanline setup cancels (`accuracy.opcount`, float32).
+
+{_table(["method"] + cols + ["claimed by the source"], rows)}
+
+De Moivre's inner loop takes {num(demo["mul"])} multiplications, {num(demo["add"])} additions or
+subtractions, {num(demo["div"])} divisions, {num(demo["sqrt"])} square roots and {num(demo["trig"])}
+trigonometric calls. The paper counts "six multiplications and one addition and one
+subtraction": the complex product's two; the dot product Ia Re Z + It Im Z adds
+{num(demo["add"] - 2)} more.
+"""
+
+
 def figure1_section(gaps, prov, fig_rel) -> str:
     cfg = prov["config"]
     th0 = float(cfg["theta_deg"])
@@ -143,7 +169,62 @@ Below the crossover angle rounding, not the model, is the larger gap:
 """
 
 
-def torus_section(stats, truth_tab, timing, prov, fig_rel) -> str:
+def mesh_section(mesh) -> str:
+    """De Moivre and Gouraud against Phong as the mesh is refined."""
+    sizes = mesh[mesh.n_major > 0][["n_major", "n_minor", "triangles"]].drop_duplicates()
+    rows = []
+    for r in sizes.itertuples():
+        at = mesh[(mesh.n_major == r.n_major) & (mesh.n_minor == r.n_minor)]
+        v = lambda m, term, metric: _one(at, method=m, term=term, metric=metric).value
+        rows.append([f"{r.n_major} x {r.n_minor}", r.triangles, num(v("demoivre", "scene", "median span angle (deg)")),
+                     num(v("demoivre", "diffuse", "max |x - phong|")),
+                     pct(v("demoivre", "image", "share of 8-bit values != phong")),
+                     num(v("gouraud", "diffuse", "max |x - phong|")), num(v("gouraud", "specular", "max |x - phong|")),
+                     pct(v("gouraud", "image", "share of 8-bit values != phong"))])
+    table = _table(["mesh", "triangles", "median span angle (deg)", "De Moivre: diffuse max", "De Moivre: 8-bit differing",
+                    "Gouraud: diffuse max", "Gouraud: specular max", "Gouraud: 8-bit differing"], rows)
+    fit = lambda m: _one(mesh, method=m, term="fit").value
+    return f"""### Refining the mesh
+
+The same scene on finer and coarser tori (float32, jax-jit), each method against Phong on
+the same mesh:
+
+{table}
+
+A least-squares fit of log(max diffuse gap) against log(n_major) gives exponent
+{num(fit("demoivre"))} for De Moivre and {num(fit("gouraud"))} for Gouraud: the slerp-Phong
+gap falls as the cube of the span angle (Figure 1's theta^3), Gouraud's error only as its
+square. This is what makes the paper's "will in practice not be visible" true on a
+reasonable mesh, and what it does not say.
+"""
+
+
+def setup_text(setups, stats) -> str:
+    """Where float16's error on the torus comes from: the recurrence, or the angle setup."""
+    v = lambda m, st: _one(setups, method=m, setup=st, term="diffuse", metric="max |x - phong|").value
+    phong = stats[(stats.method == "phong") & (stats.dtype == "float16") & (stats.term == "diffuse")
+                  & (stats.metric == "max |x - phong|")]
+    rows = []
+    for m, dt, ar in setups[["method", "dtype", "arithmetic"]].drop_duplicates().itertuples(index=False):
+        at = setups[(setups.method == m) & (setups.dtype == dt) & (setups.arithmetic == ar)]
+        for st in at.setup.unique():
+            g = lambda term, metric: _one(at, setup=st, term=term, metric=metric).value
+            rows.append([m, dt, ar, st, num(g("diffuse", "max |x - phong|")), num(g("diffuse", "mean |x - phong|")),
+                         num(g("image", "max |x - phong|")), pct(g("image", "share of 8-bit values != phong"))])
+    table = _table(["method", "dtype", "arithmetic", "angle setup", "diffuse: max", "diffuse: mean", "image: max",
+                    "8-bit values differing"], rows)
+    phong_txt = f" Float16 Phong, which has no angle setup, stays within {num(phong.value.iloc[0])}." if len(phong) else ""
+    return f"""In float16 the torus shows rounding. Its source is the per-span angle setup, not the
+recurrence: direct slerp (a cosine and a sine per pixel, no recurrence) is as far from Phong
+as De Moivre with the paper's theta = acos(Na . Nb) (max diffuse gap {num(v("slerp", "acos"))} against
+{num(v("demoivre", "acos"))}), and theta = atan2(|Na x Nb|, Na . Nb) brings both down to
+{num(v("slerp", "atan2"))} and {num(v("demoivre", "atan2"))}.{phong_txt} acos is ill-conditioned at the
+torus's small span angles (d theta / dc = -1 / sin theta):
+
+{table}"""
+
+
+def torus_section(stats, truth_tab, timing, mesh, setups, prov, fig_rel) -> str:
     W, H = int(prov["width"]), int(prov["height"])
     cfg = prov["config"]
     renders = [tuple(r) for r in cfg["renders"]]
@@ -185,6 +266,7 @@ def torus_section(stats, truth_tab, timing, prov, fig_rel) -> str:
     span_med = _one(stats, term="scene", metric="median span angle (deg)", **demo).value
     span_max = _one(stats, term="scene", metric="max span angle (deg)", **demo).value
     warm_demo = _one(timing, phase="total", run="warm (median)", **demo).seconds
+    f16_text = setup_text(setups, stats)
     imgs = "\n".join(f"| {m} ({dt}, {ar[be]}) | ![{m} {dt} {ar[be]}]({fig_rel}/torus_{m}_{dt}_{ar[be]}.png) |"
                      for m, dt, be in renders[:4])
     diffs = "\n\n".join(_figure(fig_rel, f"torus_diff_{m}_{dt}_{ar[be]}.png",
@@ -222,6 +304,8 @@ the highlights are lost and the mesh shows as Mach bands:
 
 {diffs}
 
+{f16_text}
+
 Every pixel is the library's shade of its span at that position (`tests/test_render.py`
 checks a sample bit for bit). A seeded sample of pixels against the exact value of the same
 method on the same rounded span inputs (mpmath), beside the method's declared error bound
@@ -229,6 +313,7 @@ method on the same rounded span inputs (mpmath), beside the method's declared er
 
 {truth_table}
 
+{mesh_section(mesh)}
 ### Render time
 
 {W} x {H}, on this machine ({prov['machine']}), median of {cfg['timing_repeats']} warm renders;
@@ -267,6 +352,9 @@ def build(out: Path, *, mode: str = "quick", fig_rel: str = "../figures") -> str
     stats = provenance.read_table(res / "torus_stats.parquet")
     truth_tab = provenance.read_table(res / "torus_truth.parquet")
     timing = provenance.read_table(res / "torus_timing.parquet")
+    ops = provenance.read_table(res / "opcount.parquet")
+    mesh = provenance.read_table(res / "torus_mesh.parquet")
+    setups = provenance.read_table(res / "torus_setup.parquet")
     p1, p2 = gaps.attrs["provenance"], stats.attrs["provenance"]
     studies = sorted(p for p in (Path(out) / "paper").glob("*.md") if p.name != REPORT)
     links = "\n".join(f"- [{p.stem}]({p.name})" for p in studies) or "- none yet"
@@ -292,12 +380,12 @@ def build(out: Path, *, mode: str = "quick", fig_rel: str = "../figures") -> str
 5. The per-scanline setup (acos, sin, cos) is expensive, and theta = 0 needs a fallback
    (Z = (1, 0) for theta < eps) - left to future work.
 
-What we reproduce: claims 1, 3 and 4 below, measured; claim 2's operation count is
-measured from the kernels' jaxprs by `accuracy methods`; claim 5 is the subject of the
-project's setup studies.
+What we reproduce: claims 1, 3 and 4 below, measured; claim 2 next; claim 5 is the
+subject of the project's setup studies.
 
+{ops_section(ops)}
 {figure1_section(gaps, p1, fig_rel)}
-{torus_section(stats, truth_tab, timing, p2, fig_rel)}
+{torus_section(stats, truth_tab, timing, mesh, setups, p2, fig_rel)}
 {differences_section(p1, p2)}
 ## Further studies
 
