@@ -9,14 +9,14 @@ and measure each against mpmath ground truth.
     err = accuracy.metrics.ulps(I, T, dtype="float32")
 """
 
-from . import metrics, truth
+from . import metrics, samples, truth
 from .backends import BACKENDS
 from .dtypes import DTYPES, FORMATS
 from .methods import FALLBACKS, METHODS
 from .setup import SETUPS
-from .shading import Terms, shade, shade_terms
+from .shading import Terms, normals, shade, shade_terms
 
 __version__ = "0.1.0"
 
-__all__ = ["shade", "shade_terms", "Terms", "truth", "metrics", "METHODS", "FALLBACKS",
+__all__ = ["shade", "shade_terms", "normals", "Terms", "truth", "metrics", "METHODS", "FALLBACKS",
            "SETUPS", "DTYPES", "FORMATS", "BACKENDS"]

@@ -105,9 +105,20 @@ def compute(cfg: Config, na, nb, light, view, k, eps, shininess):
 
 @functools.lru_cache(maxsize=512)
 def _jitted(cfg: Config):
+    """``compute`` compiled: (channels, antipodal flags), as two programs.
+
+    With the flags in the same (tuple) result, XLA's layout assignment gave the channels
+    a transposed layout and copied the whole output twice; each program alone keeps its
+    layout (and XLA drops the other's dead work). The arithmetic is the same graph.
+    """
     import jax
 
-    return jax.jit(functools.partial(compute, cfg))
+    values = jax.jit(lambda *a: compute(cfg, *a)[0])
+    flags = jax.jit(lambda *a: compute(cfg, *a)[1])
+
+    def run(*a):
+        return values(*a), flags(*a)
+    return run
 
 
 def _arguments(cfg: Config, batch: inputs.Batch, fmt: Format):
