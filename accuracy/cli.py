@@ -64,7 +64,7 @@ def cmd_methods(args):
 
 
 def cmd_shade(args):
-    from . import metrics, shade, truth
+    from . import FORMATS, metrics, shade, truth
 
     kw = dict(dtype=args.dtype, setup=args.setup, eps=args.eps, fallback=args.fallback)
     if args.view is not None:
@@ -79,7 +79,7 @@ def cmd_shade(args):
         rec["truth"] = [float(v) for v in exact]
         rec["abs_error"] = [float(v) for v in metrics.abs_error(values, exact)]
         rec["ulps"] = [int(v) for v in metrics.ulps(values, exact, args.dtype)]
-        rec["truth_precision_bits"] = truth.default_precision(__import__("accuracy").FORMATS[args.dtype])
+        rec["truth_precision_bits"] = truth.default_precision(FORMATS[args.dtype])
     if args.json:
         print(json.dumps(rec, indent=2))
         return 0

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from . import DTYPES, METHODS, metrics, samples, shade, truth
+from . import DTYPES, FORMATS, METHODS, metrics, samples, shade, truth
 
 
 def main(argv=None) -> int:
@@ -29,7 +29,7 @@ def main(argv=None) -> int:
           f"{'max ulps':>9s} {'8-bit changed':>13s}")
     t0 = time.perf_counter()
     for dt in DTYPES:
-        u = __import__("accuracy").FORMATS[dt].unit_roundoff
+        u = FORMATS[dt].unit_roundoff
         for name in METHODS:
             exact = truth.shade(name, na, nb, light, args.k, dtype=dt)
             for be in ("numpy", "jax"):

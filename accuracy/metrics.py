@@ -17,10 +17,8 @@ from .dtypes import resolve as resolve_dtype
 
 
 def _wide(x):
-    a = np.asarray(x)
-    if a.dtype == object:
-        return a.astype(np.float64)
-    return a.astype(np.float64)
+    """float64 view of any input: a studied format, float64, or mpmath numbers."""
+    return np.asarray(x).astype(np.float64)
 
 
 def _finite(name, a):
