@@ -83,6 +83,9 @@ def _exact_rounded(variant, f, k, dtype, prec):
             lam = T(-4.0 * T(sh * sh))
             d1 = T(T(wa * T(0.5 * lam)) + T(wt * s))
             x1 = T(wa + d1)
+    if fmt.precision <= 24:
+        return _exact_rounded_f64(variant, wa, wt, c, s, locals().get("a_inc"), locals().get("x1"),
+                                  locals().get("lam"), locals().get("d1"), k)
     out = np.zeros((len(wa), k + 1))
     for i in range(len(wa)):
         a0, t0 = ctx.mpf(float(wa[i])), ctx.mpf(float(wt[i]))
@@ -103,6 +106,40 @@ def _exact_rounded(variant, f, k, dtype, prec):
             else:   # Reinsch carries (d, I): from n = 1 its virtual I(0) is I(1) - d(1), not Ia
                 out[i] = _two_term(ctx, C, x1m - ctx.mpf(float(d1[i])), x1m, k)
                 out[i, 0] = float(a0)
+    return out
+
+
+def _exact_rounded_f64(variant, wa, wt, c, s, a_inc, x1, lam, d1, k):
+    """``_exact_rounded`` in float64 for formats of <= 24 bits: their products are exact
+    in float64 and 1 - C is formed exactly, so the closed forms lose about n 1e-16,
+    below the float32 errors measured here by a factor of 1e4 even at k = 65536."""
+    f = lambda a: np.asarray(a, np.float64)[:, None]  # noqa: E731
+    n = np.arange(k + 1)[None, :]
+    wa64, wt64 = f(wa), f(wt)
+    if variant in ("demoivre", "singleton"):
+        if variant == "demoivre":
+            pr, qi = f(c), f(s)
+            eta2 = (pr - 1.0) * (pr + 1.0) + qi * qi
+        else:
+            a = f(a_inc)
+            pr, qi = 1.0 - a, f(s)
+            eta2 = a * a - 2.0 * a + qi * qi
+        log_r = 0.5 * np.log1p(eta2)
+        al = np.arctan2(qi, pr)
+        with np.errstate(over="ignore"):
+            return np.exp(n * log_r) * (wa64 * np.cos(n * al) + wt64 * np.sin(n * al))
+    if variant == "chebyshev":
+        delta, x0 = 1.0 - f(c), wa64
+    else:
+        delta, x0 = -0.5 * f(lam), f(x1) - f(d1)
+    x1_ = f(x1)
+    C = 1.0 - delta
+    a = 2.0 * np.arcsin(np.sqrt(np.maximum(delta, 0.0) / 2.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        b = np.where(a > 0, (x1_ - x0 * C) / np.sin(a), 0.0)
+        out = np.where(a > 0, x0 * np.cos(n * a) + b * np.sin(n * a), x0 + n * (x1_ - x0))
+    if variant == "reinsch":
+        out[:, 0] = wa64[:, 0]
     return out
 
 
@@ -390,17 +427,14 @@ def conclusions(expo, lim, summ) -> str:
         if parts:
             lines.append(f"- `{v}`: max error grows like k^g with g = " + ", ".join(parts)
                          + f" (declared {fmt_num(METHODS[v].bound.growth)}).")
-    l32 = lim[(lim.dtype == "float32") & (lim.arithmetic == "numpy")].set_index("variant")
-    if "demoivre" in l32.index:
-        lines.append(f"- In float32 De Moivre stays within one grey level up to k = "
-                     f"{l32.loc['demoivre', 'k_within_grey']} (grid max {l32.loc['demoivre', 'grid_k_max']}), "
-                     f"and within 2x slerp up to k = {l32.loc['demoivre', 'k_within_2x_slerp']}; Chebyshev to "
-                     f"k = {l32.loc['chebyshev', 'k_within_grey']} and "
-                     f"{l32.loc['chebyshev', 'k_within_2x_slerp']}.")
-    l16 = lim[(lim.dtype == "float16") & (lim.arithmetic == "numpy")].set_index("variant")
-    if "demoivre" in l16.index:
-        lines.append(f"- In float16 De Moivre stays within one grey level only up to k = "
-                     f"{l16.loc['demoivre', 'k_within_grey']}; slerp itself to k = {l16.loc['slerp', 'k_within_grey']}.")
+    for dt in ("float32", "float16"):
+        ld = lim[(lim.dtype == dt) & (lim.arithmetic == "numpy")].set_index("variant")
+        parts = [f"`{v}` {ld.loc[v, 'k_within_grey']} / {ld.loc[v, 'k_within_2x_slerp']}"
+                 for v in ("demoivre", "demoivre-prefix", "singleton", "chebyshev", "reinsch", "compensated")
+                 if v in ld.index]
+        if parts:
+            lines.append(f"- {dt}, largest k within one grey level / within 2x slerp (grid max "
+                         f"{int(ld.grid_k_max.max())}, numpy arithmetic): " + ", ".join(parts) + ".")
     kmax = int(summ.k.max())
     s = summ[(summ.arithmetic == "numpy") & (summ.k == kmax) & (summ.dtype == "float32")].set_index("variant")
     if "demoivre" in s.index and "z_part" in s:

@@ -8,6 +8,21 @@ default ``results/`` and ``figures/``, and its ``paper/`` section) unless ``--no
 from __future__ import annotations
 
 
+def run_and_report(study, out, *, quick=False, scheduler=None, workers=None, results="results",
+                   figures="figures", paper="paper", progress=True, select=None, report=True) -> list:
+    """Run a study's sweep (only what is missing) and write its tables, figures and paper
+    section; returns the paths written (the study's table first)."""
+    from . import store
+    from .runner import load_study, run
+
+    table = run(study, out, quick=quick, scheduler=scheduler, workers=workers, progress=progress, select=select)
+    mod = load_study(study)
+    paths = [store.results_path(out, mod.NAME)]
+    if report:
+        paths += mod.report(table, results_dir=results, figures_dir=figures, paper_dir=paper, quick=quick)
+    return paths
+
+
 def cmd_sweep(args):
     from .runner import load_study, parse_select, run
 
