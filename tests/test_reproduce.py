@@ -186,3 +186,23 @@ def test_same_seed_same_tables(tmp_path):
     a = provenance.read_table(tmp_path / "a" / "results" / "torus_truth.parquet")
     c = provenance.read_table(tmp_path / "c" / "results" / "torus_truth.parquet")
     assert not (a[["x", "y"]].to_numpy().tolist() == c[["x", "y"]].to_numpy().tolist())
+
+
+def test_report_links_the_study_sections_present(quick):
+    out, _ = quick
+    (out / "paper" / "drift.md").write_text("# Recurrence drift\n\ntext\n")
+    text = report.build(out, mode="quick")
+    assert "- [Recurrence drift](drift.md)" in text
+    (out / "paper" / "drift.md").unlink()
+    assert "- none yet" in report.build(out, mode="quick")
+
+
+@pytest.mark.slow
+def test_full_form_runs_and_agrees(tmp_path):
+    res = reproduce.run(tmp_path, full=True, quiet=True, log=lambda *a: None)
+    t = _tables(tmp_path)
+    assert report.build(tmp_path, mode="full") == res["report"].read_text()
+    assert t["figure1_gaps"].attrs["provenance"]["lights"] >= 1024
+    assert t["torus_truth"].within_bound.all()
+    for ref in _report_figures(res["report"].read_text()):
+        assert (res["report"].parent / ref).resolve().exists(), ref

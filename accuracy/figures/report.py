@@ -298,7 +298,7 @@ De Moivre in float32 differs from Phong by at most {num(d_lv)} grey level, on {p
 of the pixels: the model gap of Figure 1 at the torus's small span angles (median
 {num(span_med)} deg, largest {num(span_max)} deg), with float32 rounding far below it. Gouraud is what the paper says it is: its specular term departs from
 Phong's by up to {num(g_spec)}, and {pct(g_img)} of its pixels differ -
-the highlights are lost and the mesh shows as Mach bands:
+the highlights are lost and the mesh shows through (the Mach bands the paper names):
 
 {_figure(fig_rel, "torus_highlight.png", "The Blinn specular term where Gouraud departs most from Phong.")}
 
@@ -346,6 +346,14 @@ def differences_section(fig1, torus_prov) -> str:
 """
 
 
+def _title(path: Path) -> str:
+    """A study's first Markdown heading, or its file name."""
+    for line in path.read_text(errors="replace").splitlines():
+        if line.startswith("# "):
+            return line[2:].strip()
+    return path.stem
+
+
 def build(out: Path, *, mode: str = "quick", fig_rel: str = "../figures") -> str:
     res = Path(out) / "results"
     gaps = provenance.read_table(res / "figure1_gaps.parquet")
@@ -357,7 +365,7 @@ def build(out: Path, *, mode: str = "quick", fig_rel: str = "../figures") -> str
     setups = provenance.read_table(res / "torus_setup.parquet")
     p1, p2 = gaps.attrs["provenance"], stats.attrs["provenance"]
     studies = sorted(p for p in (Path(out) / "paper").glob("*.md") if p.name != REPORT)
-    links = "\n".join(f"- [{p.stem}]({p.name})" for p in studies) or "- none yet"
+    links = "\n".join(f"- [{_title(p)}]({p.name})" for p in studies) or "- none yet"
     versions = ", ".join(f"{k} {v}" for k, v in sorted(p1["versions"].items()) if v)
     flags = p1["xla_flags"] or "(none)"
     commit = p1["git_commit"] + (" (with uncommitted changes)" if p1.get("git_dirty") else "")
