@@ -271,20 +271,29 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
         g = w[(w.dtype == dt) & (w.arithmetic == "numpy")]
         if not len(g) or "acos" not in set(g.setup):
             continue
-        tf = g[g.trig_free].sort_values(["worst_setup", "cost"])
-        b = tf.iloc[0]
+        tf = g[g.trig_free]
+        # ties at the floor set by rounding Z are common: the cheapest within 1% of the best
+        b = tf[tf.worst_setup <= 1.01 * tf.worst_setup.min()].sort_values("cost").iloc[0]
+        small = tf.sort_values(["worst_setup_k_le_16", "cost"]).iloc[0]
         acos_r = g[g.setup == "acos"].iloc[0]
         atan_r = g[g.setup == "atan2"].iloc[0]
         within = g[g.trig_free & (g.worst_setup <= 2 * acos_r.worst_setup)].sort_values("cost")
         within2 = g[g.trig_free & (g.worst_setup <= 2 * atan_r.worst_setup)].sort_values("cost")
         lines.append(
-            f"- {dt}: the most accurate trig-free setup is `{b.setup}`: worst setup error "
+            f"- {dt}: the most accurate trig-free setup (the cheapest within 1% of the best) is "
+            f"`{b.setup}`: worst setup error "
             f"{fmt_num(b.worst_setup)}, {fmt_num(b.worst_setup_ratio_acos)}x the exact acos setup's "
             f"{fmt_num(acos_r.worst_setup)} and {fmt_num(b.worst_setup_ratio_atan2)}x atan2's "
             f"{fmt_num(atan_r.worst_setup)}; whole pipeline {fmt_num(b.worst)} against acos "
             f"{fmt_num(acos_r.worst)} ({fmt_num(b.worst_ratio_acos)}x) and atan2 {fmt_num(atan_r.worst)}; "
             f"{fmt_num(b.cost)} operations per scanline, no trigonometric call (acos: "
             f"{fmt_num(acos_r.cost)} with {fmt_num(acos_r.trig)} trig calls).")
+        lines.append(
+            f"  For k <= 16, where the rounding of Z has not grown, the best trig-free setup is "
+            f"`{small.setup}` at {fmt_num(small.worst_setup_k_le_16)} against acos "
+            f"{fmt_num(acos_r.worst_setup_k_le_16)} and atan2 {fmt_num(atan_r.worst_setup_k_le_16)} "
+            f"({fmt_num(small.worst_setup_k_le_16 / acos_r.worst_setup_k_le_16)}x acos, "
+            f"{fmt_num(small.worst_setup_k_le_16 / atan_r.worst_setup_k_le_16)}x atan2).")
         lines.append(
             f"  Cheapest trig-free setup within 2x of acos: "
             + (f"`{within.iloc[0].setup}` ({fmt_num(within.iloc[0].cost)} operations, "
