@@ -19,7 +19,8 @@ In one run, on a grid of S scanlines x (k+1) samples (default 4096 x 1025, ``--q
 - scaling: seconds against k and against S, with the fitted exponent of a power law;
 - the paper's inner-loop argument: De Moivre's six multiplies against Phong's square
   root and division, as measured;
-- ground truth (``accuracy.truth``) in pixels a second on one core, fast and plain.
+- ground truth (``accuracy.truth``) in pixels a second on one core, fast and plain;
+- memory: the peak resident memory of a sweep streamed in chunks, at two sizes.
 
 The benchmark is a measurement, not a test: nothing here asserts a time.
 """
@@ -58,8 +59,8 @@ class BenchConfig:
     scaling_s: tuple = (512, 1024, 2048, 4096, 8192)
     scaling_methods: tuple = ("demoivre", "phong")
     truth_methods: tuple = ("demoivre", "slerp", "chebyshev")
-    truth_scanlines: int = 64
-    truth_plain_scanlines: int = 4
+    truth_scanlines: int = 256
+    truth_plain_scanlines: int = 8
     truth_k: int = 1024
     truth_digits: int = 50
     cold_bytes: int = COLD_BYTES
@@ -359,6 +360,52 @@ def time_truth(cfg: BenchConfig, log) -> list:
     return recs
 
 
+# -- memory -------------------------------------------------------------------------------
+
+def stream(method: str, total: int, chunk: int, k: int, dtype: str = "float32", seed: int = 0) -> dict:
+    """Shade ``total`` scanlines ``chunk`` at a time, keeping only a running reduction.
+
+    The shape of every sweep: inputs drawn per chunk, one compiled program (the chunk
+    shape never changes), results reduced before the next chunk. Returns the reduction
+    and this process's peak resident memory.
+    """
+    import resource
+
+    from . import samples, shading
+
+    worst, done, i = 0.0, 0, 0
+    while done < total:
+        n = min(chunk, total - done)
+        na, nb, light, _ = samples.scanlines(chunk, seed=seed + i)    # a last short chunk is cut
+        out = shading.shade(method, na, nb, light, k, dtype=dtype)[:n]
+        worst = max(worst, float(np.abs(out.astype(np.float64)).max()))
+        done, i = done + n, i + 1
+        del out
+    peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"max_abs": worst, "chunks": i, "peak_rss_bytes": int(peak_kb) * 1024}
+
+
+def memory(cfg: BenchConfig, log, method="demoivre", chunk=None, multiples=(2, 8)) -> list:
+    """Peak memory of a streamed sweep at two sizes, each in a fresh process."""
+    chunk = chunk or cfg.scanlines
+    recs = []
+    for mult in multiples:
+        code = ("import json, sys; from accuracy.bench import stream; "
+                f"print(json.dumps(stream({method!r}, {mult * chunk}, {chunk}, {cfg.k})))")
+        proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800)
+        if proc.returncode != 0:
+            raise RuntimeError(f"memory probe failed: {proc.stderr[-2000:]}")
+        got = json.loads(proc.stdout.strip().splitlines()[-1])
+        rec = {"method": method, "scanlines": mult * chunk, "chunk": chunk, "k": cfg.k,
+               "peak_rss_bytes": got["peak_rss_bytes"], "chunks": got["chunks"],
+               "output_bytes_if_held": mult * chunk * (cfg.k + 1) * 4}
+        recs.append(rec)
+        log(f"  memory: {mult * chunk} scanlines in chunks of {chunk}: peak RSS "
+            f"{rec['peak_rss_bytes'] / 2 ** 20:.0f} MiB (the whole output would be "
+            f"{rec['output_bytes_if_held'] / 2 ** 20:.0f} MiB)")
+    return recs
+
+
 # -- report -------------------------------------------------------------------------------
 
 def _row(rec) -> str:
@@ -431,13 +478,19 @@ def markdown(result: dict) -> str:
     for r in result["truth"]:
         L.append(f"| {r['method']} | {'fast (truth_fast)' if r['fast'] else 'plain mpmath'} | {r['digits']} | "
                  f"{r['scanlines']} x {r['k']} | {r['pixels_per_second']:,.0f} |")
+    if result.get("memory"):
+        L += ["", "## Memory of a streamed sweep (each size in a fresh process)", "",
+              "| method | scanlines | chunk | k | peak RSS | whole output if held |", "|---|---|---|---|---|---|"]
+        for r in result["memory"]:
+            L.append(f"| {r['method']} | {r['scanlines']} | {r['chunk']} | {r['k']} | "
+                     f"{r['peak_rss_bytes'] / 2 ** 20:.0f} MiB | {r['output_bytes_if_held'] / 2 ** 20:.0f} MiB |")
     L.append("")
     return "\n".join(L)
 
 
 # -- the run ------------------------------------------------------------------------------
 
-def run_bench(cfg: BenchConfig, log=print, truth=True, do_scaling=True) -> dict:
+def run_bench(cfg: BenchConfig, log=print, truth=True, do_scaling=True, do_memory=True) -> dict:
     from .methods import METHODS
 
     methods_ = cfg.methods or tuple(METHODS)
@@ -460,6 +513,7 @@ def run_bench(cfg: BenchConfig, log=print, truth=True, do_scaling=True) -> dict:
             f"-> {r['faster']} is faster")
     result["scaling"] = scaling(cfg, log) if do_scaling else {}
     result["truth"] = time_truth(cfg, log) if truth else []
+    result["memory"] = memory(cfg, log) if do_memory else []
     return result
 
 
@@ -499,7 +553,8 @@ def main(args) -> int:
                 raise ValueError(f"--{name}: unknown {', '.join(bad)}; valid: {', '.join(valid)}")
             kw[name] = vals
     cfg = BenchConfig(**kw)
-    result = run_bench(cfg, truth=not args.no_truth, do_scaling=not args.no_scaling)
+    result = run_bench(cfg, truth=not args.no_truth, do_scaling=not args.no_scaling,
+                       do_memory=not args.no_memory)
     if args.json:
         path = Path(args.json)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -529,6 +584,7 @@ def register(subparsers):
     p.add_argument("--repeats", type=int)
     p.add_argument("--no-truth", action="store_true", help="skip the ground-truth timing")
     p.add_argument("--no-scaling", action="store_true", help="skip the k and S scaling runs")
+    p.add_argument("--no-memory", action="store_true", help="skip the streamed-sweep memory probe")
     p.set_defaults(func=main)
 
 

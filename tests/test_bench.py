@@ -94,6 +94,9 @@ def test_bench_quick_json_writes_well_formed_records(tmp_path, capsys):
         assert len(s["values"]) == len(s["seconds"]) and np.isfinite(s["exponent"])
     assert {r["fast"] for r in result["truth"]} == {True, False}
     assert all(r["pixels_per_second"] > 0 for r in result["truth"])
+    mem = result["memory"]
+    assert [r["scanlines"] for r in mem] == [2 * 64, 8 * 64]
+    assert all(r["peak_rss_bytes"] > 0 and r["chunks"] * r["chunk"] == r["scanlines"] for r in mem)
     text = md.read_text()
     assert "## Floors" in text and "demoivre" in text
     # the tables regenerate from the JSON alone
