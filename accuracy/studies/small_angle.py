@@ -31,6 +31,7 @@ from ._measure import abs_err, truth_prec
 NAME = "small_angle"
 K = 64
 SMALL_MAX = float(np.pi) / 2
+SMALL_REGIME = 0.1
 
 
 def thetas(quick: bool):
@@ -165,17 +166,24 @@ def run_chunk(params, cache) -> pd.DataFrame:
 # -- report ---------------------------------------------------------------------------
 
 def best_eps(table: pd.DataFrame) -> pd.DataFrame:
-    t = table[(table.block == "fallback") & (table.theta <= SMALL_MAX)]
-    worst = t.groupby(["fallback", "setup", "dtype", "arithmetic", "eps"])["value"].max().reset_index()
+    """Per fallback, setup, format, arithmetic: the eps minimizing the worst error over
+    theta <= pi/2, and (``_small``) over theta <= SMALL_REGIME, where only the small-angle
+    error competes (at larger theta the recurrence's own drift, which no eps changes,
+    can set the worst case)."""
     out = []
-    for key, g in worst.groupby(["fallback", "setup", "dtype", "arithmetic"]):
-        g = g.sort_values(["value", "eps"])
-        best = g.iloc[0]
-        none = g[g.eps == 0.0]["value"]
-        out.append({"fallback": key[0], "setup": key[1], "dtype": key[2], "arithmetic": key[3],
-                    "best_eps": best.eps, "worst_error": best.value,
-                    "worst_error_eps0": float(none.iloc[0]) if len(none) else np.nan,
-                    "worst_over_u": best.value / float(t[t.dtype == key[2]].unit_roundoff.iloc[0])})
+    f = table[table.block == "fallback"]
+    for key, g0 in f.groupby(["fallback", "setup", "dtype", "arithmetic"]):
+        u = float(g0.unit_roundoff.iloc[0])
+        r = {"fallback": key[0], "setup": key[1], "dtype": key[2], "arithmetic": key[3]}
+        for suffix, lim in (("", SMALL_MAX), ("_small", SMALL_REGIME)):
+            worst = g0[g0.theta <= lim].groupby("eps")["value"].max().reset_index()
+            best = worst.sort_values(["value", "eps"]).iloc[0]
+            none = worst[worst.eps == 0.0]["value"]
+            r[f"best_eps{suffix}"] = best.eps
+            r[f"worst_error{suffix}"] = best.value
+            r[f"worst_error_eps0{suffix}"] = float(none.iloc[0]) if len(none) else np.nan
+            r[f"worst_over_u{suffix}"] = best.value / u
+        out.append(r)
     return pd.DataFrame(out)
 
 
@@ -272,10 +280,14 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
         for s_name in ("acos", "atan2"):
             g = b[(b.dtype == dt) & (b.setup == s_name)].set_index("fallback")
             if len(g):
-                lines.append(f"- {dt}, `{s_name}` setup: worst error over theta <= pi/2 without a fallback "
-                             f"{fmt_num(g.worst_error_eps0.iloc[0])}; best eps per fallback: " + "; ".join(
-                                 f"{fb} eps = {fmt_num(g.loc[fb, 'best_eps'])} -> {fmt_num(g.loc[fb, 'worst_error'])}"
-                                 for fb in g.index) + ".")
+                lines.append(
+                    f"- {dt}, `{s_name}` setup, worst error over theta <= pi/2: without a fallback "
+                    f"{fmt_num(g.worst_error_eps0.iloc[0])}; at the best eps of each fallback: " + "; ".join(
+                        f"{fb} eps = {fmt_num(g.loc[fb, 'best_eps'])} -> {fmt_num(g.loc[fb, 'worst_error'])}"
+                        for fb in g.index)
+                    + f". Over theta <= {SMALL_REGIME} only: without {fmt_num(g.worst_error_eps0_small.iloc[0])}; "
+                    + "; ".join(f"{fb} eps = {fmt_num(g.loc[fb, 'best_eps_small'])} -> "
+                                f"{fmt_num(g.loc[fb, 'worst_error_small'])}" for fb in g.index) + ".")
     s32 = ss[(ss.dtype == "float32") & (ss.arithmetic == "numpy")].set_index("setup")
     if "acos" in s32.index and "atan2" in s32.index:
         lines.append(f"- float32 setup error in theta for theta <= pi/2: acos {fmt_num(s32.loc['acos', 'theta_abs_small'])} "
@@ -288,9 +300,11 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
                      f"(float32, atan2) while pi - theta goes from 0.1 to "
                      f"{fmt_num(np32.pi_minus_theta.min())}: the error grows like u / sin(theta).")
     lines += ["\n## Best eps per fallback\n",
-              "Worst error over theta in [0, pi/2] (all scanlines, all n) at the eps that minimizes it.\n",
+              "Worst error over theta in [0, pi/2] (all scanlines, all n) at the eps that minimizes it; "
+              f"`_small`: the same over theta <= {SMALL_REGIME}.\n",
               markdown(be, ["fallback", "setup", "dtype", "arithmetic", "best_eps", "worst_error",
-                            "worst_error_eps0", "worst_over_u"]),
+                            "worst_error_eps0", "worst_over_u", "best_eps_small", "worst_error_small",
+                            "worst_error_eps0_small"]),
               "\n## Setups\n",
               "`theta_abs`: setup error in theta; `vs_ideal`: scanline against exact slerp; `vs_method`: "
               "rounding only; `setup_model`: the setup's exact value against exact slerp (truncation). "
