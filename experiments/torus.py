@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -203,11 +204,13 @@ def run(cfg: TorusConfig, out: Path, progress=None) -> dict:
         total, phases = sorted(warm, key=lambda w: w[0])[len(warm) // 2]
         ar = ARITHMETIC[backend]
         base = dict(method=method, dtype=dtype, arithmetic=ar, width=cfg.width, height=cfg.height)
-        timing.append(dict(base, phase="total", run="cold", seconds=cold))
-        timing.append(dict(base, phase="total", run="warm (median)", seconds=total))
+        # other work on the machine slows a wall-clock measurement: record how busy it was
+        tbase = dict(base, load_average_1min=os.getloadavg()[0], cpus=os.cpu_count())
+        timing.append(dict(tbase, phase="total", run="cold", seconds=cold))
+        timing.append(dict(tbase, phase="total", run="warm (median)", seconds=total))
         for ph, sec in phases.items():
             if ph != "total":
-                timing.append(dict(base, phase=ph, run="warm (median)", seconds=sec))
+                timing.append(dict(tbase, phase=ph, run="warm (median)", seconds=sec))
         frames[method, dtype, backend] = f
         ys, xs = np.nonzero(f.covered)
         pixels.append(pd.DataFrame(dict(method=method, dtype=dtype, arithmetic=ar, x=xs.astype(np.int32),

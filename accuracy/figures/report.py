@@ -64,9 +64,10 @@ def ops_section(ops) -> str:
         claim = ", ".join(f"{op} {int(g.claimed[op])}" for op in cols if np.isfinite(g.claimed[op]))
         rows.append([m] + [num(g.value[op]) for op in cols] + [claim or "-"])
     demo = ops[ops.method == "demoivre"].set_index("operation").value
+    k1, k2 = ops.attrs["provenance"]["k"]
     return f"""## Claim 2: the cost per pixel
 
-Counted, not typed in: each kernel is traced by JAX for one scanline at k = 256 and 512
+Counted, not typed in: each kernel is traced by JAX for one scanline at k = {k1} and {k2}
 and every primitive of the jaxpr counted; the per-pixel cost is the marginal count, so the
 per-scanline setup cancels (`accuracy.opcount`, float32).
 
@@ -265,6 +266,8 @@ def torus_section(stats, truth_tab, timing, mesh, setups, prov, fig_rel) -> str:
     g_img = _one(stats, term="image", metric="share of 8-bit values != phong", **gr).value
     span_med = _one(stats, term="scene", metric="median span angle (deg)", **demo).value
     span_max = _one(stats, term="scene", metric="max span angle (deg)", **demo).value
+    busy = (": other work shared the cores, so these are upper bounds"
+            if timing.load_average_1min.max() > timing.cpus.iloc[0] else "")
     warm_demo = _one(timing, phase="total", run="warm (median)", **demo).seconds
     f16_text = setup_text(setups, stats)
     imgs = "\n".join(f"| {m} ({dt}, {ar[be]}) | ![{m} {dt} {ar[be]}]({fig_rel}/torus_{m}_{dt}_{ar[be]}.png) |"
@@ -316,8 +319,8 @@ method on the same rounded span inputs (mpmath), beside the method's declared er
 {mesh_section(mesh)}
 ### Render time
 
-{W} x {H}, on this machine ({prov['machine']}), median of {cfg['timing_repeats']} warm renders;
-the paper reports no timings. The warm De Moivre render takes {num(warm_demo * 1e3)} ms.
+{W} x {H}, on this machine ({prov['machine']}, {int(timing.cpus.iloc[0])} cores, 1-minute load
+average {num(timing.load_average_1min.max())} at worst during the measurements{busy}), median of {cfg['timing_repeats']} warm renders; the paper reports no timings. The warm De Moivre render takes {num(warm_demo * 1e3)} ms.
 
 {time_table}
 """
