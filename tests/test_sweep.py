@@ -98,6 +98,17 @@ def test_dask_local_cluster_gives_the_local_process_table(tmp_path):
     pd.testing.assert_frame_equal(measured(procs), measured(dask))
 
 
+def test_dask_scheduler_address_runs_the_same_chunks(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    sel = {"variant": {"gouraud"}, "dtype": {"float32"}}
+    ref = run("drift", tmp_path / "i", quick=True, workers=0, progress=False, select=sel)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        remote = run("drift", tmp_path / "a", quick=True, scheduler=cluster.scheduler_address,
+                     progress=False, select=sel)
+    pd.testing.assert_frame_equal(measured(ref), measured(remote))
+
+
 def _cli(out, *extra):
     return [sys.executable, "-m", "accuracy.cli", "sweep", "drift", "--quick", "--out", str(out),
             "--no-report", "--no-progress", "--workers", "1", *SELECT_ARGS, *extra]

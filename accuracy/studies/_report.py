@@ -88,6 +88,7 @@ def figure(figures_dir, name: str):
 
 
 def save(plt, fig, path, note: str):
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     fig.text(0.01, 0.005, note, fontsize=6, color="0.4", ha="left", va="bottom")
     fig.savefig(path, dpi=110)
     plt.close(fig)
