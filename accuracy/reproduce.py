@@ -52,7 +52,7 @@ def experiment(name: str):
 PAPER_METHODS = ("demoivre", "slerp", "phong", "gouraud")
 
 
-def opcounts(out: Path, dtype: str = "float32"):
+def opcounts(out: Path, dtype: str = "float32", k1: int = 256, k2: int = 512):
     """Claim 2: per-pixel operations of each method, measured from its jaxpr (``accuracy.opcount``).
 
     One row per (method, operation): measured and, where the method's source states one,
@@ -63,7 +63,7 @@ def opcounts(out: Path, dtype: str = "float32"):
 
     rows = []
     for name in PAPER_METHODS:
-        measured = opcount.per_pixel(name, dtype)
+        measured = opcount.per_pixel(name, dtype, k1=k1, k2=k2)
         claim = METHODS[name].claimed_cost
         for op in opcount.COLUMNS:
             rows.append(dict(method=name, dtype=dtype, arithmetic="jaxpr (traced)", operation=op,
@@ -71,7 +71,8 @@ def opcounts(out: Path, dtype: str = "float32"):
                              claimed=float(claim[op]) if op in claim else float("nan"),
                              claim_source=METHODS[name].claim_source))
     return provenance.write_table(pd.DataFrame(rows), Path(out) / "results" / "opcount.parquet",
-                                  experiment="opcount", seed=None, k=(256, 512))
+                                  experiment="opcount", seed=None, k=(k1, k2),
+                                  sizes={"k1": k1, "k2": k2})
 
 
 def _progress(quiet: bool):
@@ -116,7 +117,8 @@ def run(out=".", *, full=False, seed=0, quiet=False, log=print) -> dict:
 
     steps = pd.DataFrame([dict(step=k, seconds=v, mode=mode) for k, v in seconds.items()])
     tables.append(provenance.write_table(steps, out / "results" / "reproduce_timing.parquet",
-                                         experiment="reproduce", seed=seed, mode=mode))
+                                         experiment="reproduce", seed=seed, mode=mode,
+                                         sizes={"steps": len(seconds)}))
     path = report.write(out, mode=mode)
     log(f"report: {path}")
     return {"tables": tables, "figures": figs, "report": path, "seconds": seconds}

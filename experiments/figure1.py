@@ -194,6 +194,7 @@ def run(cfg: Figure1Config, out: Path, progress=None) -> dict:
             half, "slerp", "exact", "analytic", "all lights")
     _crossovers(gaps, gap_row)
     prov = dict(experiment="figure1", seed=cfg.seed, k=cfg.k, lights=cfg.lights,
+                sizes={"k": cfg.k, "lights": cfg.lights, "thetas": len(thetas), "sweep": cfg.sweep},
                 truth_prec=default_precision(accuracy.FORMATS["float64"]),
                 truth_prec_by_dtype={d: default_precision(accuracy.FORMATS[d]) for d in cfg.dtypes},
                 config=dataclasses.asdict(cfg),

@@ -249,6 +249,8 @@ def run(cfg: TorusConfig, out: Path, progress=None) -> dict:
         stats.append(dict(base, term="image", metric="max 8-bit levels from phong",
                           value=float(np.abs(f.grey[both].astype(int) - ref.grey[both].astype(int)).max())))
     prov = dict(experiment="torus", seed=cfg.seed, width=cfg.width, height=cfg.height,
+                sizes={"width": cfg.width, "height": cfg.height, "n_major": cfg.n_major, "n_minor": cfg.n_minor,
+                       "truth_pixels": cfg.truth_pixels, "timing_repeats": cfg.timing_repeats},
                 mesh=f"torus R={cfg.major} r={cfg.minor} {cfg.n_major}x{cfg.n_minor}",
                 reference="/".join(REFERENCE), config=dataclasses.asdict(cfg),
                 truth_prec_by_dtype={d: default_precision(accuracy.FORMATS[d]) for _, d, _ in cfg.renders},

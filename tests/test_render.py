@@ -124,7 +124,7 @@ def _sample_pixels(frame, count, seed):
 @pytest.mark.parametrize("backend", ["jax", "numpy"])
 def test_pixel_is_the_library_shade_of_its_span(frames, method, backend):
     f = frames[method, backend]
-    shared = dict(dtype=f.dtype, backend=backend, setup=f.setup, eps=0.0)
+    shared = dict(dtype=f.dtype, backend=backend, setup=f.setup, eps=f.eps, fallback=f.fallback)
     for y, x in zip(*_sample_pixels(f, 12, seed=1)):
         s, n = f.span[y, x], f.sample[y, x]
         got = {}

@@ -48,7 +48,7 @@ def test_every_table_carries_its_provenance(quick):
     out, _ = quick
     for name, df in _tables(out).items():
         info = df.attrs["provenance"]
-        for key in ("git_commit", "versions", "xla_flags", "seed"):
+        for key in ("git_commit", "versions", "xla_flags", "seed", "sizes"):
             assert key in info, (name, key)
         assert (df["git_commit"] == info["git_commit"]).all()
         if name in DETERMINISTIC:

@@ -68,6 +68,8 @@ class Frame:
     dtype: str
     backend: str
     setup: str
+    eps: float
+    fallback: str
     covered: np.ndarray
     diffuse: np.ndarray        # the method's raw diffuse term, float64 of the dtype value; 0 where uncovered
     specular: np.ndarray
@@ -110,8 +112,12 @@ def build_calls(method, mesh, spans, k, lighting: Lighting, view):
 
 
 def render(mesh, camera, *, method="demoivre", dtype="float32", backend="jax", setup="acos",
-           eps=0.0, lighting: Lighting = Lighting()) -> Frame:
-    """Render ``mesh`` by ``method`` in ``dtype`` / ``backend``; see the module docstring."""
+           eps=0.0, fallback="constant", lighting: Lighting = Lighting()) -> Frame:
+    """Render ``mesh`` by ``method`` in ``dtype`` / ``backend``; see the module docstring.
+
+    ``setup``, ``eps`` and ``fallback`` are passed to ``accuracy.shade_terms`` for every span
+    (the per-span angle setup, and the paper's small-angle remedy).
+    """
     resolve_method(method)
     times = {}
     t = time.perf_counter()
@@ -127,7 +133,7 @@ def render(mesh, camera, *, method="demoivre", dtype="float32", backend="jax", s
     times["ends"] = time.perf_counter() - t
     t = time.perf_counter()
     terms = {}
-    shared = dict(dtype=dtype, backend=backend, setup=setup, eps=eps)
+    shared = dict(dtype=dtype, backend=backend, setup=setup, eps=eps, fallback=fallback)
     for call in calls:
         kw = call.kwargs(**shared)
         kw.pop("view", None)
@@ -160,5 +166,5 @@ def render(mesh, camera, *, method="demoivre", dtype="float32", backend="jax", s
     inten = np.where(covered, np.clip(inten, 0.0, 1.0), 0.0)
     times["compose"] = time.perf_counter() - t
     times["total"] = sum(times.values())
-    return Frame(method, dtype, backend, setup, covered, img["diffuse"], img["specular"], inten,
+    return Frame(method, dtype, backend, setup, eps, fallback, covered, img["diffuse"], img["specular"], inten,
                  span.reshape(H, W), sample.reshape(H, W), spans, calls, lighting, times)

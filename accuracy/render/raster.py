@@ -81,10 +81,8 @@ def walk(mesh, camera, *, cull=True) -> Spans:
     """All spans of the (front-facing) triangles of ``mesh`` seen by ``camera``."""
     W, H = camera.width, camera.height
     px, py, iz = camera.project(mesh.vertices)
-    tris = mesh.triangles
-    if cull:
-        tris = tris[front_facing(mesh, camera.eye)]
-    tid_all = np.flatnonzero(front_facing(mesh, camera.eye)) if cull else np.arange(len(tris))
+    tid_all = np.flatnonzero(front_facing(mesh, camera.eye)) if cull else np.arange(len(mesh.triangles))
+    tris = mesh.triangles[tid_all]
     # sort each triangle's vertices by y (ties by index, so the order is deterministic)
     order = np.lexsort((np.broadcast_to(np.arange(3), tris.shape), py[tris]), axis=-1)
     tv = np.take_along_axis(tris, order, axis=-1)
