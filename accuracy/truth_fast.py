@@ -40,6 +40,7 @@ from functools import lru_cache
 
 import mpmath
 import numpy as np
+from mpmath import libmp
 
 FORMS = ("slerp", "power", "two_term")
 SHRINK_BITS = 16          # largest allowed loss of amplitude, r^-k <= 2^16
@@ -76,8 +77,13 @@ class Curve:
 
 
 def _to_int(hp, v, shift: int) -> int:
-    """round(v 2^shift) as a Python integer."""
-    return int(hp.nint(hp.ldexp(v, shift)))
+    """round(v 2^shift) to the nearest integer, straight from the mpf's (sign, man, exp)."""
+    return libmp.to_int(libmp.mpf_shift(v._mpf_, shift), libmp.round_nearest)
+
+
+def _lift(hp, v):
+    """An mpf of another context in ``hp`` (exact: hp is the wider), without conversion checks."""
+    return hp.make_mpf(v._mpf_)
 
 
 def plan(m, f, k: int, prec: int):
@@ -92,12 +98,12 @@ def plan(m, f, k: int, prec: int):
     F = frac_bits(prec, k)
     growth = 0.0
     hp = _context(F + 32)
-    wa, wt = hp.mpf(f["wa"]), hp.mpf(f["wt"])
+    wa, wt = _lift(hp, f["wa"]), _lift(hp, f["wt"])
     if m.exact == "slerp":
-        c, s = hp.cos_sin(hp.mpf(f["theta"]) / k)
+        c, s = hp.cos_sin(_lift(hp, f["theta"]) / k)
         x1, pp, qq = wa * c + wt * s, 2 * c, None
     else:
-        p, q = (hp.mpf(v) for v in m.exact_params(f["angles"], f["ops"]))
+        p, q = (_lift(hp, v) for v in m.exact_params(f["angles"], f["ops"]))
         x1, pp = wa * p + wt * q, 2 * p
         if m.exact == "two_term":
             if abs(p) > 1:

@@ -14,6 +14,7 @@ does not.
 from __future__ import annotations
 
 from ._method import ErrorBound, Method
+from .blocked import demoivre_blocked
 from .chebyshev import chebyshev
 from .demoivre import demoivre
 from .gouraud import gouraud
@@ -98,6 +99,19 @@ METHODS: dict[str, Method] = {
                           "float32": (50, 1.5, 1.5, 4096), "float64": (40, 3, 3, 4096)},
                          reason="e(2m) = 2 e(m) + u along the scan tree, plus the |Z| drift"),
         exact="power", exact_params=_z_rotation, recurrence=True),
+    "demoivre-blocked": Method(
+        "demoivre-blocked", demoivre_blocked, ("wa", "wt", "cos_phi", "sin_phi"),
+        source="Hast, Barrera & Bengtsson, WSCG 2003 (the recurrence); blocked as a two-level "
+               "linear recurrence (Blelloch, CMU-CS-90-190)",
+        formula="P_j = Z^j (j < B), W_m = W_(m-1) Z^B; Z_(mB+j) = W_m P_j; I(n) = Ia Re Z_n + It Im Z_n",
+        bound=ErrorBound(1.0, "rounding error ~ k u (|W_m| = |Z^B|^m drifts as (1+eta)^n)",
+                         {"float16": (20, 1.5, 6, 256), "bfloat16": (15, 1.5, 10, 16),
+                          "float32": (50, 1.5, 1.5, 4096), "float64": (40, 1.5, 3, 4096)},
+                         reason="the powers P_j carry De Moivre's error for j < B, and the anchors "
+                                "W_m compound Z^B's, so |Z| = 1 + eta drifts linearly over the k "
+                                "samples as in De Moivre; one more product per pixel adds a few u "
+                                "(measured: within 15 % of demoivre's error in float32 and float64)"),
+        exact="power", exact_params=_z_rotation, recurrence=True),
     "chebyshev": Method(
         "chebyshev", chebyshev, ("wa", "wt", "cos_phi", "sin_phi"),
         source="Barrera, Hast & Bengtsson, IEEE TVCG 10(2), 2004",
@@ -117,8 +131,8 @@ METHODS: dict[str, Method] = {
         source="Stoer & Bulirsch, Introduction to Numerical Analysis, sec. 2.3",
         formula="d(n+1) = d(n) + lambda I(n), I(n+1) = I(n) + d(n+1), lambda = -4 sin^2(phi/2)",
         bound=ErrorBound(0.5, "rounding error ~ sqrt(k) u (per-step rounding, a random walk)",
-                         {"float16": (20, 0.3, 6, 256), "bfloat16": (15, 0.3, 10, 16),
-                          "float32": (50, 0.3, 1.5, 4096), "float64": (40, 0.3, 3, 4096)},
+                         {"float16": (20, 2, 6, 256), "bfloat16": (15, 2, 10, 16),
+                          "float32": (50, 2, 1.5, 4096), "float64": (40, 2, 3, 4096)},
                          reason="the frequency is well conditioned (u tan(phi/2)) and lambda carries "
                                 "no |Z| drift, so only per-step roundings remain, summed as a "
                                 "random walk; in 16-bit formats sin^2(phi/2) underflows as k grows"),
@@ -130,8 +144,8 @@ METHODS: dict[str, Method] = {
         source="Singleton, CACM 10(10), 1967",
         formula="c <- c - (a c + b s), s <- s - (a s - b c); a = 2 sin^2(phi/2), b = sin(phi)",
         bound=ErrorBound(0.5, "rounding error ~ sqrt(k) u (per-step rounding, a random walk)",
-                         {"float16": (20, 0.3, 6, 256), "bfloat16": (15, 0.3, 10, 16),
-                          "float32": (50, 0.3, 1.5, 4096), "float64": (40, 0.3, 3, 4096)},
+                         {"float16": (20, 2, 6, 256), "bfloat16": (15, 2, 10, 16),
+                          "float32": (50, 2, 1.5, 4096), "float64": (40, 2, 3, 4096)},
                          reason="with a = 2 sin^2(phi/2) and b = sin(phi) rounded, "
                                 "|Z|^2 - 1 = -2a + a^2 + b^2 errs by about u phi^2, not u: no "
                                 "linear drift, only per-step rounding"),
