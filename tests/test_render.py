@@ -224,3 +224,34 @@ def test_render_is_deterministic(mesh):
 def test_unknown_method_is_refused(mesh):
     with pytest.raises(ValueError, match="unknown method"):
         render(mesh, SMALL, method="bogus")
+
+
+def _by_hand(frame, mesh, y, x, how):
+    """The pixel's diffuse term from first principles: edge crossings, then the pixel centre."""
+    sp = frame.spans
+    s = frame.span[y, x]
+    L = frame.lighting.direction
+
+    def slerp(a, b, t):
+        th = np.arccos(np.clip(a @ b, -1, 1))
+        if th == 0:
+            return a
+        return (np.sin((1 - t) * th) * a + np.sin(t * th) * b) / np.sin(th)   # Shoemake 1985
+
+    def lerp(a, b, t):
+        return (1 - t) * a + t * b
+
+    f = slerp if how == "slerp" else lerp
+    ends = [f(mesh.normals[e.a[s]], mesh.normals[e.b[s]], e.s[s]) for e in (sp.left, sp.right)]
+    t = (x + 0.5 - sp.xl[s]) / (sp.xr[s] - sp.xl[s])
+    n = f(ends[0], ends[1], t)
+    return L @ n / np.linalg.norm(n)
+
+
+@pytest.mark.parametrize("method, how", [("phong", "lerp"), ("slerp", "slerp"), ("demoivre", "slerp")])
+def test_float64_pixel_is_the_interpolated_normal_lit(mesh, method, how):
+    # Phong: bilinear normals (lerp on the edges, lerp across, normalized per pixel);
+    # the slerp family: slerp on the edges, slerp across - computed here without the renderer
+    f = render(mesh, SMALL, method=method, dtype="float64", backend="numpy")
+    for y, x in zip(*_sample_pixels(f, 25, seed=6)):
+        assert abs(f.diffuse[y, x] - _by_hand(f, mesh, y, x, how)) < 1e-12
