@@ -432,6 +432,50 @@ def inner_loop(records) -> list:
     return out
 
 
+def _targets(result: dict) -> list:
+    """The issue's targets, each with the measured value beside it (met or not)."""
+    from .methods import METHODS
+
+    c = result["config"]
+    by = {(r["method"], r["backend"], r["dtype"]): r for r in result["records"]}
+    rows = []
+
+    def add(what, target, value, ok):
+        rows.append(f"| {what} | {target} | {value} | {ok if isinstance(ok, str) else ('met' if ok else 'not met')} |")
+
+    r = by.get(("demoivre", "jax", "float32"))
+    if r:
+        add("demoivre, jax, float32", "<= 1.5 x floor", f"{r['floor_ratio']:.2f} x (warm {r['floor_ratio_warm']:.2f}, "
+            f"cold {r['floor_ratio_cold']:.2f})", r["floor_ratio"] <= 1.5)
+    for m, meth in METHODS.items():
+        r = by.get((m, "jax", "float32"))
+        if r and meth.recurrence and m != "demoivre":
+            add(f"{m}, jax, float32", "<= 2 x floor", f"{r['floor_ratio']:.2f} x (cold {r['floor_ratio_cold']:.2f})",
+                r["floor_ratio"] <= 2)
+    for m in ("phong", "slerp"):
+        r = by.get((m, "jax", "float32"))
+        if r:
+            add(f"{m}, jax, float32", "reported", f"{r['floor_ratio']:.2f} x (cold {r['floor_ratio_cold']:.2f})", "-")
+    for t in result.get("truth", []):
+        if t["fast"]:
+            add(f"truth {t['method']}, {t['digits']} digits", ">= 1,000,000 px/s a core",
+                f"{t['pixels_per_second']:,.0f} px/s", t["pixels_per_second"] >= 1e6)
+    for s in result.get("scaling", {}).values():
+        add(f"{s['method']} cost vs {s['axis']}", "linear (exponent 1)",
+            f"{s['exponent']:.2f} (upper half {s['exponent_upper_half']:.2f})",
+            abs(s["exponent_upper_half"] - 1) <= 0.2)
+    mem = result.get("memory", [])
+    if len(mem) >= 2:
+        a, b = mem[0], mem[-1]
+        grow = b["peak_rss_bytes"] / a["peak_rss_bytes"]
+        add("streamed sweep peak memory", "flat in the number of scanlines",
+            f"x{grow:.2f} for x{b['scanlines'] / a['scanlines']:.0f} the scanlines", grow <= 1.25)
+    if not rows:
+        return []
+    return ([f"## The targets ({c['scanlines']} x {c['k'] + 1}, this machine, this run)", "",
+             "| what | target | measured | |", "|---|---|---|---|"] + rows + [""])
+
+
 def markdown(result: dict) -> str:
     """paper/performance.md, generated from a benchmark's JSON: no number typed in."""
     env, c = result["environment"], result["config"]
@@ -440,7 +484,9 @@ def markdown(result: dict) -> str:
          "",
          f"- machine: {env['machine']['cpu']}, {env['machine']['cores']} cores "
          f"(SIMD: {', '.join(env['machine']['simd']) or 'unknown'}); load average at start "
-         f"{', '.join(f'{x:.2f}' for x in (env['machine'].get('load_average') or []))}",
+         f"{', '.join(f'{x:.2f}' for x in (env['machine'].get('load_average') or []))}, at the end "
+         f"{', '.join(f'{x:.2f}' for x in (env['machine'].get('load_average_end') or []))} "
+         "(1, 5, 15 min; above the core count the machine was shared and every time is inflated)",
          f"- versions: " + ", ".join(f"{k} {v}" for k, v in env["versions"].items()),
          f"- commit {env.get('git_commit')}, {env['date']}; XLA_FLAGS='{env.get('xla_flags', '')}'",
          f"- grid: {c['scanlines']} scanlines x {c['k'] + 1} samples; median of {c['repeats']} interleaved "
@@ -448,6 +494,7 @@ def markdown(result: dict) -> str:
          "- timed: `shading.pipeline` (setup + kernel + fallback, compiled); `shade` adds input checks,",
          "  the non-finite check and the host copy (column e2e)",
          ""]
+    L += _targets(result)
     L += ["## Floors: writing the output once", "",
           "| dtype | jitted, fresh buffer | warm (donated, in cache) | cold (after "
           f"{c['cold_bytes'] // 2 ** 20} MB traffic) | numpy fill |", "|---|---|---|---|---|"]
@@ -514,6 +561,8 @@ def run_bench(cfg: BenchConfig, log=print, truth=True, do_scaling=True, do_memor
     result["scaling"] = scaling(cfg, log) if do_scaling else {}
     result["truth"] = time_truth(cfg, log) if truth else []
     result["memory"] = memory(cfg, log) if do_memory else []
+    if hasattr(os, "getloadavg"):
+        env["machine"]["load_average_end"] = list(os.getloadavg())
     return result
 
 
