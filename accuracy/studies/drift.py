@@ -74,6 +74,7 @@ def _exact_rounded(variant, f, k, dtype, prec):
     ctx = context(prec)
     T = lambda a: a.astype(fmt.np_dtype)  # noqa: E731  (one rounding, as numpy does)
     wa, wt, c, s, sh = (T(f[x]) for x in ("wa", "wt", "cos_phi", "sin_phi", "sin_half_phi"))
+    a_inc = x1 = lam = d1 = None       # the kernels' rounded coefficients, as numpy forms them
     with np.errstate(all="ignore"):
         if variant == "singleton":
             a_inc = T(2.0 * T(sh * sh))
@@ -84,8 +85,7 @@ def _exact_rounded(variant, f, k, dtype, prec):
             d1 = T(T(wa * T(0.5 * lam)) + T(wt * s))
             x1 = T(wa + d1)
     if fmt.precision <= 24:
-        return _exact_rounded_f64(variant, wa, wt, c, s, locals().get("a_inc"), locals().get("x1"),
-                                  locals().get("lam"), locals().get("d1"), k)
+        return _exact_rounded_f64(variant, wa, wt, c, s, a_inc, x1, lam, d1, k)
     out = np.zeros((len(wa), k + 1))
     for i in range(len(wa)):
         a0, t0 = ctx.mpf(float(wa[i])), ctx.mpf(float(wt[i]))

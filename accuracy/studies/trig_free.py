@@ -17,7 +17,7 @@ import pandas as pd
 from .. import shade
 from ..dtypes import resolve as resolve_dtype
 from ..samples import scanlines
-from ..setup import SETUPS, parse
+from ..setup import parse
 from ..sweep.grid import Block, Grid
 from . import _pipeline
 from ._exact import exact_angles
