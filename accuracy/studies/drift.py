@@ -242,8 +242,14 @@ def exponents(table: pd.DataFrame) -> pd.DataFrame:
         piv = g.groupby(["k", "seed", "scanline"])["value"].first().unstack(["seed", "scanline"]).sort_index()
         gexp, lo, hi, npts = fit_exponent(piv.index.values, piv.values, floor=0.0)
         declared = METHODS[variant].bound.growth if variant in METHODS else np.nan
+        kmax = METHODS[variant].bound.k_max(dtype) if variant in METHODS else int(piv.index.max())
+        below = piv[piv.index <= kmax]
+        gk, lok, hik, _ = (fit_exponent(below.index.values, below.values) if len(below) >= 3
+                           else (np.nan, np.nan, np.nan, 0))
         out.append({"variant": variant, "dtype": dtype, "arithmetic": arith, "exponent": gexp,
                     "ci_lo": lo, "ci_hi": hi, "points": npts, "declared_growth": declared,
+                    "declared_k_max": kmax, "exponent_to_k_max": gk, "ci_lo_to_k_max": lok,
+                    "ci_hi_to_k_max": hik,
                     "k_min": int(piv.index.min()), "k_max": int(piv.index.max()),
                     "scanlines": piv.shape[1], "u": u})
     return pd.DataFrame(out)
@@ -377,8 +383,10 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
           f"k from {int(summ.k.min())} to {int(summ.k.max())}.\n",
           "## Growth exponents\n",
           "Least-squares slope of log2(max error over scanlines) against log2 k, with a 95% bootstrap "
-          "interval over scanlines.\n",
-          markdown(expo, ["variant", "dtype", "arithmetic", "exponent", "ci_lo", "ci_hi", "declared_growth"]),
+          "interval over scanlines; over the whole grid, and over k <= the k_max the method declares for "
+          "the format (past it a float16 error saturates near 0.1-1 and the slope flattens).\n",
+          markdown(expo, ["variant", "dtype", "arithmetic", "exponent", "ci_lo", "ci_hi", "declared_growth",
+                          "declared_k_max", "exponent_to_k_max", "ci_lo_to_k_max", "ci_hi_to_k_max"]),
           "\n## How far each method can go\n",
           "Largest k in the grid at which the max error stays within one 8-bit grey level (1/255) at "
           "every k up to it, and within 2x the error of direct slerp (0: not even at the smallest k).\n",
