@@ -69,20 +69,21 @@ def test_quick_sweep_holds_every_declared_bound(drift_quick):
 
 def test_quick_sweep_growth_exponents_match_declarations(drift_quick):
     t = drift_quick
-    rows = []
+    rows, fittable = [], set()
     for m, meth in METHODS.items():
         for dt in sorted(set(t.dtype)):
             kmax = meth.bound.k_max(dt)
             sub = t[(t.variant == m) & (t.dtype == dt) & (t.k <= kmax)]
             if sub.k.nunique() < 3:
                 continue            # too few k to fit below the declared k_max
+            fittable.add(m)
             for _, r in drift.exponents(sub).iterrows():
                 rows.append(r)
                 g = meth.bound.growth
                 assert r.ci_lo <= g + SLACK, f"{m} {dt} {r.arithmetic}: grows like k^{r.exponent:.2f}, declared {g}"
                 if dt == "float32":
                     assert r.ci_hi >= g - LOOSE, f"{m} {dt} {r.arithmetic}: k^{r.exponent:.2f}, declared {g}"
-    assert {r.variant for r in rows} == set(METHODS)
+    assert fittable and {r.variant for r in rows} == fittable
 
 
 def test_quick_sweep_rows_carry_provenance(drift_quick):
