@@ -449,6 +449,12 @@ def conclusions(expo, lim, summ) -> str:
         lines.append(f"- At k = {kmax}, float32: De Moivre's error {fmt_num(s.loc['demoivre', 'max_abs'])} "
                      f"splits into {fmt_num(s.loc['demoivre', 'z_part'])} from rounding Z and "
                      f"{fmt_num(s.loc['demoivre', 'step_part'])} from the per-step rounding.")
+        d32 = summ[(summ.arithmetic == "numpy") & (summ.dtype == "float32") & (summ.variant == "demoivre")]
+        peak = d32.sort_values("max_abs").iloc[-1]
+        if int(peak.k) < kmax:
+            lines.append(f"- De Moivre's float32 error peaks at k = {int(peak.k)} ({fmt_num(peak.max_abs)}) and "
+                         f"then falls: once phi^2/2 < u, cos(phi) rounds to exactly 1, |Z|^2 - 1 = sin^2(phi) and "
+                         f"the drift k |eta| becomes theta^2 / (2k).")
         rem = [v for v in remedies.REMEDIES if v in s.index]
         lines.append("- Remedies at that k (float32 max error): " + ", ".join(
             f"`{v}` {fmt_num(s.loc[v, 'max_abs'])}" for v in rem) + ".")
