@@ -414,6 +414,14 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
               "![decomposition](../figures/drift_decomposition.png)\n"
               "![remedies](../figures/drift_remedies.png)\n![modulus](../figures/drift_modulus.png)\n")
     md.insert(3, conclusions(expo, lim, summ))
+    full = Path(results_dir) / "drift_summary_full.csv"
+    if quick and full.exists():
+        fs, fe, fl = (pd.read_csv(Path(results_dir) / f"drift_{n}_full.csv")
+                      for n in ("summary", "exponents", "k_limits"))
+        md.insert(4, f"## The same on the full grid (k to {int(fs.k.max())})\n\n"
+                     f"_From `results/drift_*_full.csv` (`accuracy sweep drift`, full grid: "
+                     f"{', '.join(sorted(set(fs.dtype)))})._\n\n"
+                  + conclusions(fe, fl, fs).replace("## Conclusions in numbers\n", ""))
     Path(paper_dir).mkdir(parents=True, exist_ok=True)
     p = Path(paper_dir) / "drift.md"
     p.write_text("\n".join(md))
@@ -432,8 +440,16 @@ def conclusions(expo, lim, summ) -> str:
             if (v, dt) in e.index:
                 r = e.loc[(v, dt)]
                 parts.append(f"{dt} {fmt_num(r.exponent)} [{fmt_num(r.ci_lo)}, {fmt_num(r.ci_hi)}]")
+        to_kmax = []
+        for dt in ("float32", "float16"):
+            if (v, dt) in e.index and "exponent_to_k_max" in e.columns and e.loc[(v, dt)].exponent_to_k_max == \
+                    e.loc[(v, dt)].exponent_to_k_max:
+                r = e.loc[(v, dt)]
+                to_kmax.append(f"{dt} (k <= {int(r.declared_k_max)}) {fmt_num(r.exponent_to_k_max)} "
+                               f"[{fmt_num(r.ci_lo_to_k_max)}, {fmt_num(r.ci_hi_to_k_max)}]")
         if parts:
             lines.append(f"- `{v}`: max error grows like k^g with g = " + ", ".join(parts)
+                         + (f"; up to the declared k_max: " + ", ".join(to_kmax) if to_kmax else "")
                          + f" (declared {fmt_num(METHODS[v].bound.growth)}).")
     for dt in ("float32", "float16"):
         ld = lim[(lim.dtype == dt) & (lim.arithmetic == "numpy")].set_index("variant")
