@@ -210,6 +210,37 @@ def setup_summary(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def conclusions(be, ss, npi) -> str:
+    from ._report import fmt_num
+
+    lines = []
+    b = be[be.arithmetic == "numpy"]
+    for dt in ("float32", "float16"):
+        for s_name in ("acos", "atan2"):
+            g = b[(b.dtype == dt) & (b.setup == s_name)].set_index("fallback")
+            if len(g):
+                lines.append(
+                    f"- {dt}, `{s_name}` setup, worst error over theta <= pi/2: without a fallback "
+                    f"{fmt_num(g.worst_error_eps0.iloc[0])}; at the best eps of each fallback: " + "; ".join(
+                        f"{fb} eps = {fmt_num(g.loc[fb, 'best_eps'])} -> {fmt_num(g.loc[fb, 'worst_error'])}"
+                        for fb in g.index)
+                    + f". Over theta <= {SMALL_REGIME} only: without {fmt_num(g.worst_error_eps0_small.iloc[0])}; "
+                    + "; ".join(f"{fb} eps = {fmt_num(g.loc[fb, 'best_eps_small'])} -> "
+                                f"{fmt_num(g.loc[fb, 'worst_error_small'])}" for fb in g.index) + ".")
+    s32 = ss[(ss.dtype == "float32") & (ss.arithmetic == "numpy")].set_index("setup")
+    if "acos" in s32.index and "atan2" in s32.index:
+        lines.append(f"- float32 setup error in theta for theta <= pi/2: acos {fmt_num(s32.loc['acos', 'theta_abs_small'])} "
+                     f"(worst at theta = {fmt_num(s32.loc['acos', 'worst_theta_small'])}), atan2 "
+                     f"{fmt_num(s32.loc['atan2', 'theta_abs_small'])}.")
+    np32 = npi[(npi.dtype == "float32") & (npi.arithmetic == "numpy") & (npi.setup == "atan2")]
+    if len(np32):
+        lines.append(f"- Near pi the tangent's conditioning dominates every setup: error x sin(theta) / u stays "
+                     f"between {fmt_num(np32.err_sin_over_u.min())} and {fmt_num(np32.err_sin_over_u.max())} "
+                     f"(float32, atan2) while pi - theta goes from 0.1 to "
+                     f"{fmt_num(np32.pi_minus_theta.min())}: the error grows like u / sin(theta).")
+    return "\n".join(lines) + "\n"
+
+
 def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures", paper_dir="paper",
            quick=False) -> list:
     from pathlib import Path
@@ -275,30 +306,13 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
              "De Moivre at k = 64 on random scanlines at each theta; error against the exact slerp curve "
              "of the rounded inputs (model + setup + rounding), worst over the scanlines at each theta.\n",
              "## Conclusions in numbers\n"]
-    b = be[be.arithmetic == "numpy"]
-    for dt in ("float32", "float16"):
-        for s_name in ("acos", "atan2"):
-            g = b[(b.dtype == dt) & (b.setup == s_name)].set_index("fallback")
-            if len(g):
-                lines.append(
-                    f"- {dt}, `{s_name}` setup, worst error over theta <= pi/2: without a fallback "
-                    f"{fmt_num(g.worst_error_eps0.iloc[0])}; at the best eps of each fallback: " + "; ".join(
-                        f"{fb} eps = {fmt_num(g.loc[fb, 'best_eps'])} -> {fmt_num(g.loc[fb, 'worst_error'])}"
-                        for fb in g.index)
-                    + f". Over theta <= {SMALL_REGIME} only: without {fmt_num(g.worst_error_eps0_small.iloc[0])}; "
-                    + "; ".join(f"{fb} eps = {fmt_num(g.loc[fb, 'best_eps_small'])} -> "
-                                f"{fmt_num(g.loc[fb, 'worst_error_small'])}" for fb in g.index) + ".")
-    s32 = ss[(ss.dtype == "float32") & (ss.arithmetic == "numpy")].set_index("setup")
-    if "acos" in s32.index and "atan2" in s32.index:
-        lines.append(f"- float32 setup error in theta for theta <= pi/2: acos {fmt_num(s32.loc['acos', 'theta_abs_small'])} "
-                     f"(worst at theta = {fmt_num(s32.loc['acos', 'worst_theta_small'])}), atan2 "
-                     f"{fmt_num(s32.loc['atan2', 'theta_abs_small'])}.")
-    np32 = npi[(npi.dtype == "float32") & (npi.arithmetic == "numpy") & (npi.setup == "atan2")]
-    if len(np32):
-        lines.append(f"- Near pi the tangent's conditioning dominates every setup: error x sin(theta) / u stays "
-                     f"between {fmt_num(np32.err_sin_over_u.min())} and {fmt_num(np32.err_sin_over_u.max())} "
-                     f"(float32, atan2) while pi - theta goes from 0.1 to "
-                     f"{fmt_num(np32.pi_minus_theta.min())}: the error grows like u / sin(theta).")
+    lines.append(conclusions(be, ss, npi))
+    if quick and (Path(results_dir) / "small_angle_best_eps_full.csv").exists():
+        fb, fs, fn = (pd.read_csv(Path(results_dir) / f"small_angle_{n}_full.csv")
+                      for n in ("best_eps", "setups", "near_pi"))
+        lines.append(f"## The same on the full grid\n\n_From `results/small_angle_*_full.csv` "
+                     f"(`accuracy sweep small-angle`; {', '.join(sorted(set(fb.dtype)))})._\n")
+        lines.append(conclusions(fb, fs, fn))
     lines += ["\n## Best eps per fallback\n",
               "Worst error over theta in [0, pi/2] (all scanlines, all n) at the eps that minimizes it; "
               f"`_small`: the same over theta <= {SMALL_REGIME}.\n",
