@@ -187,6 +187,54 @@ def worst(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def conclusions(w) -> str:
+    from ._report import fmt_num
+
+    lines = []
+    for dt in ("float32", "float16"):
+        g = w[(w.dtype == dt) & (w.arithmetic == "numpy")]
+        if not len(g) or "acos" not in set(g.setup):
+            continue
+        tf = g[g.trig_free]
+        # ties at the floor set by rounding Z are common: the cheapest within 1% of the best
+        b = tf[tf.worst_setup <= 1.01 * tf.worst_setup.min()].sort_values("cost").iloc[0]
+        small = tf.sort_values(["worst_setup_k_le_16", "cost"]).iloc[0]
+        acos_r = g[g.setup == "acos"].iloc[0]
+        atan_r = g[g.setup == "atan2"].iloc[0]
+        within = g[g.trig_free & (g.worst_setup <= 2 * acos_r.worst_setup)].sort_values("cost")
+        within2 = g[g.trig_free & (g.worst_setup <= 2 * atan_r.worst_setup)].sort_values("cost")
+        lines.append(
+            f"- {dt}: the most accurate trig-free setup (the cheapest within 1% of the best) is "
+            f"`{b.setup}`: worst setup error "
+            f"{fmt_num(b.worst_setup)}, {fmt_num(b.worst_setup_ratio_acos)}x the exact acos setup's "
+            f"{fmt_num(acos_r.worst_setup)} and {fmt_num(b.worst_setup_ratio_atan2)}x atan2's "
+            f"{fmt_num(atan_r.worst_setup)}; whole pipeline {fmt_num(b.worst)} against acos "
+            f"{fmt_num(acos_r.worst)} ({fmt_num(b.worst_ratio_acos)}x) and atan2 {fmt_num(atan_r.worst)}; "
+            f"{fmt_num(b.cost)} operations per scanline, no trigonometric call (acos: "
+            f"{fmt_num(acos_r.cost)} with {fmt_num(acos_r.trig)} trig calls).")
+        lines.append(
+            f"  For k <= 16, where the rounding of Z has not grown, the best trig-free setup is "
+            f"`{small.setup}` at {fmt_num(small.worst_setup_k_le_16)} against acos "
+            f"{fmt_num(acos_r.worst_setup_k_le_16)} and atan2 {fmt_num(atan_r.worst_setup_k_le_16)} "
+            f"({fmt_num(small.worst_setup_k_le_16 / acos_r.worst_setup_k_le_16)}x acos, "
+            f"{fmt_num(small.worst_setup_k_le_16 / atan_r.worst_setup_k_le_16)}x atan2).")
+        lines.append(
+            f"  Cheapest trig-free setup within 2x of acos: "
+            + (f"`{within.iloc[0].setup}` ({fmt_num(within.iloc[0].cost)} operations, "
+               f"{fmt_num(within.iloc[0].worst_setup)})" if len(within) else "none")
+            + "; within 2x of atan2: "
+            + (f"`{within2.iloc[0].setup}` ({fmt_num(within2.iloc[0].cost)} operations, "
+               f"{fmt_num(within2.iloc[0].worst_setup)})" if len(within2) else "none") + ".")
+    mac = w[(w.dtype == "float32") & (w.arithmetic == "numpy") & w.setup.str.startswith("maclaurin:")]
+    if len(mac):
+        bm = mac.sort_values("worst_setup").iloc[0]
+        lines.append(f"- The paper's Maclaurin proposal (acos about 0) is the weak one: its best, `{bm.setup}`, "
+                     f"still errs by {fmt_num(bm.worst_setup)} in float32 (worst at theta = "
+                     f"{fmt_num(bm.worst_setup_theta)}): the acos series converges like j^-3/2 at |c| = 1, "
+                     "exactly where small angles between neighbouring normals put c.")
+    return "\n".join(lines) + "\n"
+
+
 def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures", paper_dir="paper",
            quick=False) -> list:
     from pathlib import Path
@@ -267,47 +315,13 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
              f"Costs: operations of the angle setup alone per scanline, from its jaxpr (float32); a trig call "
              f"is counted as {TRIG_WEIGHT}.\n",
              "## Conclusions in numbers\n"]
-    for dt in ("float32", "float16"):
-        g = w[(w.dtype == dt) & (w.arithmetic == "numpy")]
-        if not len(g) or "acos" not in set(g.setup):
-            continue
-        tf = g[g.trig_free]
-        # ties at the floor set by rounding Z are common: the cheapest within 1% of the best
-        b = tf[tf.worst_setup <= 1.01 * tf.worst_setup.min()].sort_values("cost").iloc[0]
-        small = tf.sort_values(["worst_setup_k_le_16", "cost"]).iloc[0]
-        acos_r = g[g.setup == "acos"].iloc[0]
-        atan_r = g[g.setup == "atan2"].iloc[0]
-        within = g[g.trig_free & (g.worst_setup <= 2 * acos_r.worst_setup)].sort_values("cost")
-        within2 = g[g.trig_free & (g.worst_setup <= 2 * atan_r.worst_setup)].sort_values("cost")
-        lines.append(
-            f"- {dt}: the most accurate trig-free setup (the cheapest within 1% of the best) is "
-            f"`{b.setup}`: worst setup error "
-            f"{fmt_num(b.worst_setup)}, {fmt_num(b.worst_setup_ratio_acos)}x the exact acos setup's "
-            f"{fmt_num(acos_r.worst_setup)} and {fmt_num(b.worst_setup_ratio_atan2)}x atan2's "
-            f"{fmt_num(atan_r.worst_setup)}; whole pipeline {fmt_num(b.worst)} against acos "
-            f"{fmt_num(acos_r.worst)} ({fmt_num(b.worst_ratio_acos)}x) and atan2 {fmt_num(atan_r.worst)}; "
-            f"{fmt_num(b.cost)} operations per scanline, no trigonometric call (acos: "
-            f"{fmt_num(acos_r.cost)} with {fmt_num(acos_r.trig)} trig calls).")
-        lines.append(
-            f"  For k <= 16, where the rounding of Z has not grown, the best trig-free setup is "
-            f"`{small.setup}` at {fmt_num(small.worst_setup_k_le_16)} against acos "
-            f"{fmt_num(acos_r.worst_setup_k_le_16)} and atan2 {fmt_num(atan_r.worst_setup_k_le_16)} "
-            f"({fmt_num(small.worst_setup_k_le_16 / acos_r.worst_setup_k_le_16)}x acos, "
-            f"{fmt_num(small.worst_setup_k_le_16 / atan_r.worst_setup_k_le_16)}x atan2).")
-        lines.append(
-            f"  Cheapest trig-free setup within 2x of acos: "
-            + (f"`{within.iloc[0].setup}` ({fmt_num(within.iloc[0].cost)} operations, "
-               f"{fmt_num(within.iloc[0].worst_setup)})" if len(within) else "none")
-            + "; within 2x of atan2: "
-            + (f"`{within2.iloc[0].setup}` ({fmt_num(within2.iloc[0].cost)} operations, "
-               f"{fmt_num(within2.iloc[0].worst_setup)})" if len(within2) else "none") + ".")
-    mac = w[(w.dtype == "float32") & (w.arithmetic == "numpy") & w.setup.str.startswith("maclaurin:")]
-    if len(mac):
-        bm = mac.sort_values("worst_setup").iloc[0]
-        lines.append(f"- The paper's Maclaurin proposal (acos about 0) is the weak one: its best, `{bm.setup}`, "
-                     f"still errs by {fmt_num(bm.worst_setup)} in float32 (worst at theta = "
-                     f"{fmt_num(bm.worst_setup_theta)}): the acos series converges like j^-3/2 at |c| = 1, "
-                     "exactly where small angles between neighbouring normals put c.")
+    lines.append(conclusions(w))
+    if quick and (Path(results_dir) / "trig_free_pareto_full.csv").exists():
+        fw = pd.read_csv(Path(results_dir) / "trig_free_pareto_full.csv")
+        lines.append(f"## The same on the full grid\n\n_From `results/trig_free_pareto_full.csv` "
+                     f"(`accuracy sweep trig-free`; {', '.join(sorted(set(fw.dtype)))}; "
+                     f"{fw.setup.nunique()} setups)._\n")
+        lines.append(conclusions(fw))
     lines += ["\n## Every setup\n",
               markdown(w[w.arithmetic == "numpy"].sort_values(["dtype", "setup"]),
                        ["setup", "dtype", "worst_setup", "worst_setup_theta", "worst_setup_k",
