@@ -196,15 +196,17 @@ def conclusions(w) -> str:
         if not len(g) or "acos" not in set(g.setup):
             continue
         tf = g[g.trig_free]
-        # ties at the floor set by rounding Z are common: the cheapest within 1% of the best
-        b = tf[tf.worst_setup <= 1.01 * tf.worst_setup.min()].sort_values("cost").iloc[0]
+        # ties at the floor set by rounding Z are common: among those within 1% of the best,
+        # the one most accurate for k <= 16, then the cheapest
+        b = tf[tf.worst_setup <= 1.01 * tf.worst_setup.min()].sort_values(["worst_setup_k_le_16", "cost"]).iloc[0]
         small = tf.sort_values(["worst_setup_k_le_16", "cost"]).iloc[0]
         acos_r = g[g.setup == "acos"].iloc[0]
         atan_r = g[g.setup == "atan2"].iloc[0]
         within = g[g.trig_free & (g.worst_setup <= 2 * acos_r.worst_setup)].sort_values("cost")
         within2 = g[g.trig_free & (g.worst_setup <= 2 * atan_r.worst_setup)].sort_values("cost")
         lines.append(
-            f"- {dt}: the most accurate trig-free setup (the cheapest within 1% of the best) is "
+            f"- {dt}: the most accurate trig-free setup (within 1% of the best over all k, then best for "
+            f"k <= 16) is "
             f"`{b.setup}`: worst setup error "
             f"{fmt_num(b.worst_setup)}, {fmt_num(b.worst_setup_ratio_acos)}x the exact acos setup's "
             f"{fmt_num(acos_r.worst_setup)} and {fmt_num(b.worst_setup_ratio_atan2)}x atan2's "
@@ -218,13 +220,20 @@ def conclusions(w) -> str:
             f"{fmt_num(acos_r.worst_setup_k_le_16)} and atan2 {fmt_num(atan_r.worst_setup_k_le_16)} "
             f"({fmt_num(small.worst_setup_k_le_16 / acos_r.worst_setup_k_le_16)}x acos, "
             f"{fmt_num(small.worst_setup_k_le_16 / atan_r.worst_setup_k_le_16)}x atan2).")
-        lines.append(
-            f"  Cheapest trig-free setup within 2x of acos: "
-            + (f"`{within.iloc[0].setup}` ({fmt_num(within.iloc[0].cost)} operations, "
-               f"{fmt_num(within.iloc[0].worst_setup)})" if len(within) else "none")
-            + "; within 2x of atan2: "
-            + (f"`{within2.iloc[0].setup}` ({fmt_num(within2.iloc[0].cost)} operations, "
-               f"{fmt_num(within2.iloc[0].worst_setup)})" if len(within2) else "none") + ".")
+        both = tf[(tf.worst_setup <= 2 * atan_r.worst_setup)
+                  & (tf.worst_setup_k_le_16 <= 2 * atan_r.worst_setup_k_le_16)].sort_values("cost")
+        if len(both):
+            r = both.iloc[0]
+            lines.append(
+                f"  The goal (no trig call, within 2x of the exact setup) is met, against the better exact setup "
+                f"(atan2) on both measures, by `{r.setup}`: {fmt_num(r.worst_setup)} over all k "
+                f"({fmt_num(r.worst_setup / atan_r.worst_setup)}x atan2, "
+                f"{fmt_num(r.worst_setup / acos_r.worst_setup)}x acos) and {fmt_num(r.worst_setup_k_le_16)} for "
+                f"k <= 16 ({fmt_num(r.worst_setup_k_le_16 / atan_r.worst_setup_k_le_16)}x atan2), at "
+                f"{fmt_num(r.cost)} operations ({int(r['sqrt'])} square roots, {int(r['div'])} divisions, "
+                f"{int(r['lookup'])} table reads) against acos's {fmt_num(acos_r.cost)}.")
+        else:
+            lines.append("  No trig-free setup here is within 2x of atan2 on both measures.")
     mac = w[(w.dtype == "float32") & (w.arithmetic == "numpy") & w.setup.str.startswith("maclaurin:")]
     if len(mac):
         bm = mac.sort_values("worst_setup").iloc[0]
