@@ -257,6 +257,7 @@ def _record(method, backend, dtype, scanlines, k, st, floor, extra=None) -> dict
            "pixels_per_second": px / st["seconds"]}
     if floor:
         rec["floor_ratio"] = st["seconds"] / floor["fresh"]["seconds"]
+        rec["floor_ratio_of_minima"] = st["seconds_min"] / floor["fresh"]["seconds_min"]
         rec["floor_ratio_warm"] = st["seconds"] / floor["warm"]["seconds"]
         rec["floor_ratio_cold"] = st["seconds"] / floor["cold"]["seconds"]
     else:
@@ -447,19 +448,25 @@ def _targets(result: dict) -> list:
     def add(what, target, value, ok):
         rows.append(f"| {what} | {target} | {value} | {ok if isinstance(ok, str) else ('met' if ok else 'not met')} |")
 
+    fl = result["floors"].get("float32", {}).get("fresh")
+
+    def mm(r):
+        return f", min/min {r['seconds_min'] / fl['seconds_min']:.2f}" if fl else ""
+
     r = by.get(("demoivre", "jax", "float32"))
     if r:
         add("demoivre, jax, float32", "<= 1.5 x floor", f"{r['floor_ratio']:.2f} x (warm {r['floor_ratio_warm']:.2f}, "
-            f"cold {r['floor_ratio_cold']:.2f})", r["floor_ratio"] <= 1.5)
+            f"cold {r['floor_ratio_cold']:.2f}{mm(r)})", r["floor_ratio"] <= 1.5)
     for m, meth in METHODS.items():
         r = by.get((m, "jax", "float32"))
         if r and meth.recurrence and m != "demoivre":
-            add(f"{m}, jax, float32", "<= 2 x floor", f"{r['floor_ratio']:.2f} x (cold {r['floor_ratio_cold']:.2f})",
-                r["floor_ratio"] <= 2)
+            add(f"{m}, jax, float32", "<= 2 x floor",
+                f"{r['floor_ratio']:.2f} x (cold {r['floor_ratio_cold']:.2f}{mm(r)})", r["floor_ratio"] <= 2)
     for m in ("phong", "slerp"):
         r = by.get((m, "jax", "float32"))
         if r:
-            add(f"{m}, jax, float32", "reported", f"{r['floor_ratio']:.2f} x (cold {r['floor_ratio_cold']:.2f})", "-")
+            add(f"{m}, jax, float32", "reported", f"{r['floor_ratio']:.2f} x (cold {r['floor_ratio_cold']:.2f}{mm(r)})",
+                "-")
     for t in result.get("truth", []):
         if t["fast"]:
             rate = t.get("pixels_per_cpu_second", t["pixels_per_second"])
@@ -501,20 +508,29 @@ def markdown(result: dict) -> str:
          ""]
     L += _targets(result)
     L += ["## Floors: writing the output once", "",
+          "Median (fastest) of the runs.", "",
           "| dtype | jitted, fresh buffer | warm (donated, in cache) | cold (after "
           f"{c['cold_bytes'] // 2 ** 20} MB traffic) | numpy fill |", "|---|---|---|---|---|"]
     for d, f in result["floors"].items():
-        L.append(f"| {d} | {f['fresh']['seconds'] * 1e3:.3f} ms | {f['warm']['seconds'] * 1e3:.3f} ms | "
-                 f"{f['cold']['seconds'] * 1e3:.3f} ms | {f['numpy']['seconds'] * 1e3:.3f} ms |")
+        cell = lambda st: f"{st['seconds'] * 1e3:.3f} ms ({st['seconds_min'] * 1e3:.3f})"  # noqa: E731
+        L.append(f"| {d} | {cell(f['fresh'])} | {cell(f['warm'])} | {cell(f['cold'])} | {cell(f['numpy'])} |")
     L += ["", "`floor_ratio` is seconds over the fresh-buffer floor (the kernels write fresh outputs "
-          "too); numpy-backend ratios are over numpy's fill.", ""]
-    L += ["## Methods", "", "| method | backend | dtype | ms | e2e ms | Mpx/s | floor_ratio | warm | cold |",
-          "|---|---|---|---|---|---|---|---|---|"]
+          "too); numpy-backend ratios are over numpy's fill. A ratio below 1 means the floor's own "
+          "program wrote the same bytes more slowly than the method's did (float64's output passes "
+          "32 MB, glibc's largest mmap threshold, so its fresh buffers may be new pages each call): "
+          "compare methods within a dtype, and with the cold column.", ""]
+    L += ["## Methods", "",
+          "Medians; `min/min` is the fastest run over the fastest floor run, less moved by a shared machine.", "",
+          "| method | backend | dtype | ms | e2e ms | Mpx/s | floor_ratio | warm | cold | min/min |",
+          "|---|---|---|---|---|---|---|---|---|---|"]
+    floors_ = result["floors"]
     for r in result["records"]:
         fr = lambda key: "-" if r.get(key) is None else f"{r[key]:.2f}"  # noqa: E731
+        f = floors_.get(r["dtype"], {}).get("fresh" if r["backend"] == "jax" else "numpy")
+        mm = "-" if not f else f"{r['seconds_min'] / f['seconds_min']:.2f}"
         L.append(f"| {r['method']} | {r['backend']} | {r['dtype']} | {r['seconds'] * 1e3:.2f} | "
                  f"{r.get('seconds_shade', float('nan')) * 1e3:.1f} | {r['pixels_per_second'] / 1e6:.1f} | "
-                 f"{fr('floor_ratio')} | {fr('floor_ratio_warm')} | {fr('floor_ratio_cold')} |")
+                 f"{fr('floor_ratio')} | {fr('floor_ratio_warm')} | {fr('floor_ratio_cold')} | {mm} |")
     L += ["", "## The paper's inner-loop argument, measured", "",
           "| backend | dtype | De Moivre ms | Phong ms | De Moivre / Phong | faster |", "|---|---|---|---|---|---|"]
     for r in result["inner_loop"]:
