@@ -181,9 +181,10 @@ def worst(table: pd.DataFrame) -> pd.DataFrame:
                      "worst_setup_k": int(zw.k) if zw is not None else -1,
                      "worst": away.value.max(), "worst_theta": w.theta, "worst_k": int(w.k),
                      "worst_sin_ge_0.05": inner.value.max(), "worst_all_theta": g.value.max(),
-                     "theta_abs_max": table[(table.metric == "theta_abs") & (table.setup == key[0])
-                                            & (table.dtype == key[1]) & (table.arithmetic == key[2])
-                                            & (table.theta <= np.pi - SIN_MIN)].value.max()})
+                     **{f"{m}_max": table[(table.metric == m) & (table.setup == key[0])
+                                          & (table.dtype == key[1]) & (table.arithmetic == key[2])
+                                          & (table.theta <= np.pi - SIN_MIN)].value.max()
+                        for m in ("theta_abs", "cos_phi_abs", "sin_phi_abs")}})
     return pd.DataFrame(rows)
 
 
@@ -332,9 +333,13 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
                      f"{fw.setup.nunique()} setups)._\n")
         lines.append(conclusions(fw))
     lines += ["\n## Every setup\n",
+              "`theta_abs_max`, `cos_phi_abs_max`, `sin_phi_abs_max`: the setup's own outputs against the exact "
+              "angles (theta <= pi - 0.05, every k): the acos series, the half-angle series and the cos/sin "
+              "series of phi each by number of terms.\n",
               markdown(w[w.arithmetic == "numpy"].sort_values(["dtype", "setup"]),
                        ["setup", "dtype", "worst_setup", "worst_setup_theta", "worst_setup_k",
                         "worst_setup_ratio_acos", "worst_setup_k_le_16", "worst", "worst_all_theta", "theta_abs_max",
+                        "cos_phi_abs_max", "sin_phi_abs_max",
                         "mul", "add", "div", "sqrt", "trig", "lookup", "cost"]),
               "\n![Pareto](../figures/trig_free_pareto.png)\n![error vs theta](../figures/trig_free_error_vs_theta.png)\n"]
     Path(paper_dir).mkdir(parents=True, exist_ok=True)
