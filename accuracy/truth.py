@@ -120,11 +120,14 @@ class _Pending:
         self.curve, self.power = curve, power
 
 
-def _scanline(ctx, ops, m, fb, choice, rows, k, eps, shininess, normalize, fast=False):
+def _scanline(ctx, ops, m, fb, choice, rows, k, eps, shininess, normalize, fast=False,
+              floats=False):
     """Exact channels [diffuse, (specular)] of one scanline, each a list of k+1 mpf.
 
     With ``fast``, a channel whose closed form ``truth_fast`` evaluates comes back as a
-    ``_Pending`` curve instead, to be run with the other scanlines' in one batch.
+    ``_Pending`` curve instead, to be run with the other scanlines' in one batch; with
+    ``fast`` and ``floats`` (float64 wanted), an unpowered Phong channel comes back as
+    float64 from ``truth_fast.phong``.
     """
     na, nb, light, view = (None if r is None else _vec(ctx, r) for r in rows)
     if normalize:
@@ -149,6 +152,11 @@ def _scanline(ctx, ops, m, fb, choice, rows, k, eps, shininess, normalize, fast=
         if curve is not None:
             chans.append(_Pending(curve, power))
             continue
+        if fast and floats and power is None and use.exact == "phong":
+            vals = truth_fast.phong(f, k, ctx.prec)
+            if vals is not None:
+                chans.append(vals)
+                continue
         vals = _curve(ctx, use, f, k, k)
         if spec and use.interpolates != "intensity":
             vals = [ctx.power(max(v, 0), shininess) for v in vals]
@@ -161,9 +169,9 @@ def shade_terms(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=
                 as_mpf=False, fast=True):
     """Exact (diffuse, specular-or-None) of ``method``, as float64 (or mpf object) arrays.
 
-    ``fast`` evaluates the slerp, power and two_term closed forms by exact integer
-    recurrences (``accuracy.truth_fast``, about 20x faster); False, or any other form,
-    evaluates every sample in mpmath (the reference).
+    ``fast`` evaluates the slerp, power, two_term, gouraud and constant closed forms by
+    exact integer recurrences, and Phong in exact integers (``accuracy.truth_fast``, about
+    20x faster); False, or any other form, evaluates every sample in mpmath (the reference).
     """
     m = methods.resolve(method)
     fb = methods.resolve_fallback(fallback)
@@ -187,7 +195,7 @@ def shade_terms(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=
     for i in range(batch.size):
         rows = (batch.na[i], batch.nb[i], batch.light[i], None if view is None else batch.view[i])
         chans = _scanline(ctx, ops, m, fb, choice, rows, int(ks[i]), eps, shininess, normalize,
-                          fast=fast)
+                          fast=fast, floats=not as_mpf)
         if chans is None:
             raise ValueError(f"na, nb: opposite normals at {inputs.where_in_batch(i, batch.shape)} "
                              f"(in {fmt.name}): slerp is undefined")
@@ -195,7 +203,7 @@ def shade_terms(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=
             if isinstance(vals, _Pending):
                 pending.append((c, i, vals))
                 continue
-            out[c, i, : len(vals)] = vals if as_mpf else [float(v) for v in vals]
+            out[c, i, : len(vals)] = vals if as_mpf or isinstance(vals, np.ndarray) else [float(v) for v in vals]
     _fill_pending(ctx, out, pending, as_mpf)
     if as_mpf:
         out[out == 0] = ctx.mpf(0)

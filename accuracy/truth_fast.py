@@ -9,6 +9,10 @@ three-term recurrence with per-scanline constants (``accuracy.truth``'s closed f
                 x(n+1) = 2p x(n) - (p^2 + q^2) x(n-1)
 - ``two_term``  x(n+1) = 2p x(n) - x(n-1), x(0) = Ia, x(1) = Ia p + It q (its definition)
 
+Phong's exact curve is no recurrence; ``phong`` below evaluates it in integers too:
+L.N(t)/|N(t)| with N(t) = ((k-n) Na + n Nb)/k held exactly, one integer square root a
+sample, and one correctly rounded integer division for the float64.
+
 So per scanline a few high-precision numbers are computed in mpmath (x(0), x(1), the
 coefficients; one ``cos_sin`` for slerp), and the samples follow by fixed-point
 arithmetic on Python integers: every value is an integer X with x = X 2^(e-F), where
@@ -205,4 +209,36 @@ def evaluate(curves, *, ctx=None, as_mpf=False):
     return results
 
 
-__all__ = ["FORMS", "Curve", "plan", "evaluate", "frac_bits"]
+PHONG_MIN_NORM_BITS = 40   # fall back to mpmath where |N(t)| < 2^-40 (theta within 2^-39 of pi)
+
+
+def phong(f, k: int, prec: int):
+    """Exact Phong samples L.N(t)/|N(t)| as float64 (k+1,), or None near theta = pi.
+
+    The unit inputs are rounded to fixed point 2^-G, G = prec + 2 PHONG_MIN_NORM_BITS + 16:
+    moving a vector by 2^-G moves the intensity by at most 2^-G / |N(t)| <=
+    2^-(prec + 56), below the plain path's own rounding. Then k N(t) = (k-n) Na + n Nb,
+    w.(k N) and |k N|^2 are exact integers; with S guard bits,
+    I = (w.kN 2^S) / (2^G isqrt(|kN|^2 2^(2S))), the last a correctly rounded int division.
+    Like the plain path, it is accurate to 2^-prec absolute: where |I| is below about
+    2^-(prec-60) (a light within that of perpendicular) the two float64 may differ.
+    (Gouraud stays in mpmath: a fixed-point line would not return Ib = 0 exactly at n = k.)
+    """
+    na, nb, w = f["na"], f["nb"], f["w"]
+    cos_half_sq = (1 + sum(a * b for a, b in zip(na, nb))) / 2      # |N(1/2)|^2 = cos^2(theta/2)
+    if cos_half_sq < mpmath.mpf(2) ** (-2 * PHONG_MIN_NORM_BITS):
+        return None
+    G = int(prec) + 2 * PHONG_MIN_NORM_BITS + 16
+    S = G
+    A = [_to_int(None, v, G) for v in na]
+    B = [_to_int(None, v, G) for v in nb]
+    W = [_to_int(None, v, G) for v in w]
+    n = np.arange(k + 1, dtype=object)
+    N = [(k - n) * a + n * b for a, b in zip(A, B)]
+    num = sum(wj * nj for wj, nj in zip(W, N))
+    nn = sum(nj * nj for nj in N)
+    den = np.frompyfunc(lambda x: math.isqrt(x << (2 * S)) << G, 1, 1)(nn)
+    return np.frompyfunc(lambda a, b: (a << S) / b, 2, 1)(num, den).astype(np.float64)
+
+
+__all__ = ["FORMS", "Curve", "plan", "evaluate", "frac_bits", "phong"]

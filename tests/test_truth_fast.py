@@ -96,3 +96,28 @@ def test_huge_precision_converts_without_overflow():
     na, nb, light, _ = samples.scanlines(2, seed=4)
     np.testing.assert_array_equal(truth.shade("slerp", na, nb, light, 5, prec=1200),
                                   truth.shade("slerp", na, nb, light, 5, prec=1200, fast=False))
+
+
+def test_phong_fast_path_equals_plain_mpmath():
+    # exact integer Phong (truth_fast.phong) against plain mpmath, on the bound design:
+    # theta down to 1e-7 and up to pi - 16u, grazing lights, k = 1 to 64
+    from accuracy import samples, truth
+
+    for dtype in ("float16", "float32", "float64"):
+        na, nb, light, _ = samples.bound_set(dtype)
+        for k in (1, 5, 64):
+            fast = truth.shade("phong", na, nb, light, k, dtype=dtype)
+            plain = truth.shade("phong", na, nb, light, k, dtype=dtype, fast=False)
+            np.testing.assert_array_equal(fast, plain)
+
+
+def test_phong_fast_path_declines_next_to_pi():
+    from accuracy import METHODS, truth, truth_fast
+
+    ctx = truth.context(128)
+    one, zero = ctx.mpf(1), ctx.mpf(0)
+    d = ctx.mpf(2) ** -45                      # |N(1/2)| = cos(theta/2) ~ 2^-46 < 2^-40
+    nb = [-ctx.sqrt(1 - d * d), d, zero]
+    f = dict(na=[one, zero, zero], nb=nb, w=[zero, one, zero])
+    assert truth_fast.phong(f, 4, 128) is None
+    assert METHODS["phong"].exact == "phong"
