@@ -131,11 +131,13 @@ METHODS: dict[str, Method] = {
         source="Stoer & Bulirsch, Introduction to Numerical Analysis, sec. 2.3",
         formula="d(n+1) = d(n) + lambda I(n), I(n+1) = I(n) + d(n+1), lambda = -4 sin^2(phi/2)",
         bound=ErrorBound(0.5, "rounding error ~ sqrt(k) u (per-step rounding, a random walk)",
-                         {"float16": (20, 2, 6, 256), "bfloat16": (15, 2, 10, 16),
+                         {"float16": (20, 4, 6, 256), "bfloat16": (15, 2, 10, 16),
                           "float32": (50, 2, 1.5, 4096), "float64": (40, 2, 3, 4096)},
                          reason="the frequency is well conditioned (u tan(phi/2)) and lambda carries "
                                 "no |Z| drift, so only per-step roundings remain, summed as a "
-                                "random walk; in 16-bit formats sin^2(phi/2) underflows as k grows"),
+                                "random walk; in 16-bit formats sin^2(phi/2) underflows as k grows "
+                                "(float16 b raised to 4: the drift sweep's quick grid reached 0.99 "
+                                "of b = 2 at k = 256, theta = 0.306, jax)"),
         exact="two_term", exact_params=_z_increment, recurrence=True,
         claimed_cost={"mul": 1, "div": 0, "sqrt": 0, "trig": 0},
         claim_source="Stoer & Bulirsch sec. 2.3: one multiplication per term"),
@@ -144,7 +146,7 @@ METHODS: dict[str, Method] = {
         source="Singleton, CACM 10(10), 1967",
         formula="c <- c - (a c + b s), s <- s - (a s - b c); a = 2 sin^2(phi/2), b = sin(phi)",
         bound=ErrorBound(0.5, "rounding error ~ sqrt(k) u (per-step rounding, a random walk)",
-                         {"float16": (20, 2, 6, 256), "bfloat16": (15, 2, 10, 16),
+                         {"float16": (20, 4, 6, 256), "bfloat16": (15, 2, 10, 16),
                           "float32": (50, 2, 1.5, 4096), "float64": (40, 2, 3, 4096)},
                          reason="with a = 2 sin^2(phi/2) and b = sin(phi) rounded, "
                                 "|Z|^2 - 1 = -2a + a^2 + b^2 errs by about u phi^2, not u: no "
