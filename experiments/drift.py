@@ -8,38 +8,13 @@ A thin script over ``accuracy.studies.drift`` and the sweep runner; the same as
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-from dataclasses import dataclass
+from accuracy.sweep.cli import StudyConfig, study_main
 
-from accuracy.sweep.cli import run_and_report
-
-
-@dataclass(frozen=True)
-class DriftConfig:
-    out: str = "results/sweep-drift"      # chunk files, truth cache and the study's table
-    quick: bool = False                 # the quick grid: about a minute on 2 cores
-    scheduler: str | None = None        # Dask ADDRESS or local:N; None: local processes
-    workers: int | None = None          # local processes (None: all cores)
-    results: str = "results"
-    figures: str = "figures"
-    paper: str = "paper"
+CONFIG = StudyConfig(out="results/sweep-drift")
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="drift", description=__doc__.split("\n")[0])
-    defaults = DriftConfig()
-    p.add_argument("--out", default=None, help=f"default {defaults.out} (+ '-quick' with --quick)")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--scheduler", default=None)
-    p.add_argument("--workers", type=int, default=None)
-    args = p.parse_args(argv)
-    out = args.out or (defaults.out + ("-quick" if args.quick else ""))
-    cfg = dataclasses.replace(defaults, out=out, quick=args.quick, scheduler=args.scheduler, workers=args.workers)
-    for path in run_and_report("drift", cfg.out, quick=cfg.quick, scheduler=cfg.scheduler, workers=cfg.workers,
-                               results=cfg.results, figures=cfg.figures, paper=cfg.paper):
-        print(path)
-    return 0
+    return study_main("drift", CONFIG, argv, prog="drift", description=__doc__.split("\n")[0])
 
 
 if __name__ == "__main__":

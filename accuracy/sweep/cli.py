@@ -7,6 +7,40 @@ default ``results/`` and ``figures/``, and its ``paper/`` section) unless ``--no
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """What a study's experiment script can set; the defaults run the full grid locally."""
+    out: str                            # chunk files, truth cache and the study's table
+    quick: bool = False                 # the quick grid: about a minute on 2 cores
+    scheduler: str | None = None        # Dask ADDRESS or local:N; None: local processes
+    workers: int | None = None          # local processes (None: all cores)
+    results: str = "results"
+    figures: str = "figures"
+    paper: str = "paper"
+
+
+def study_main(study: str, defaults: StudyConfig, argv=None, *, prog=None, description=None) -> int:
+    """``main`` of an experiments/ script: parse, run the sweep, write tables, figures, paper."""
+    p = argparse.ArgumentParser(prog=prog or study, description=description)
+    p.add_argument("--out", default=None, help=f"default {defaults.out} (+ '-quick' with --quick)")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--scheduler", default=None)
+    p.add_argument("--workers", type=int, default=None)
+    args = p.parse_args(argv)
+    out = args.out or (defaults.out + ("-quick" if args.quick else ""))
+    cfg = dataclasses.replace(defaults, out=out, quick=args.quick, scheduler=args.scheduler,
+                              workers=args.workers)
+    for path in run_and_report(study, cfg.out, quick=cfg.quick, scheduler=cfg.scheduler,
+                               workers=cfg.workers, results=cfg.results, figures=cfg.figures,
+                               paper=cfg.paper):
+        print(path)
+    return 0
+
 
 def run_and_report(study, out, *, quick=False, scheduler=None, workers=None, results="results",
                    figures="figures", paper="paper", progress=True, select=None, report=True) -> list:
