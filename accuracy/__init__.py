@@ -19,4 +19,4 @@ from .shading import Terms, normals, shade, shade_terms
 __version__ = "0.1.0"
 
 __all__ = ["shade", "shade_terms", "normals", "Terms", "truth", "metrics", "METHODS", "FALLBACKS",
-           "SETUPS", "DTYPES", "FORMATS", "BACKENDS"]
+           "SETUPS", "DTYPES", "FORMATS", "BACKENDS", "samples"]

@@ -29,13 +29,12 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
-import math
 import os
 import platform
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -499,7 +498,7 @@ def markdown(result: dict) -> str:
          f"{', '.join(f'{x:.2f}' for x in (env['machine'].get('load_average') or []))}, at the end "
          f"{', '.join(f'{x:.2f}' for x in (env['machine'].get('load_average_end') or []))} "
          "(1, 5, 15 min; above the core count the machine was shared and every time is inflated)",
-         f"- versions: " + ", ".join(f"{k} {v}" for k, v in env["versions"].items()),
+         "- versions: " + ", ".join(f"{k} {v}" for k, v in env["versions"].items()),
          f"- commit {env.get('git_commit')}, {env['date']}; XLA_FLAGS='{env.get('xla_flags', '')}'",
          f"- grid: {c['scanlines']} scanlines x {c['k'] + 1} samples; median of {c['repeats']} interleaved "
          f"rounds (jax), {c['numpy_repeats']} (numpy), inputs rotating over {c['input_sets']} sets",

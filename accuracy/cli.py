@@ -16,7 +16,6 @@ import importlib
 import json
 import sys
 
-import numpy as np
 
 EXTENSIONS = ("accuracy.sweep.cli", "accuracy.reproduce", "accuracy.bench")
 

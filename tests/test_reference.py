@@ -6,7 +6,6 @@ grazing light; exact slerp, Phong and Gouraud for k in {1, 8, 64}, to 40 digits.
 
 from pathlib import Path
 
-import mpmath
 import numpy as np
 import pandas as pd
 import pytest

@@ -1,6 +1,5 @@
 from fractions import Fraction
 
-import mpmath
 import numpy as np
 import pytest
 

@@ -245,7 +245,7 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
            quick=False) -> list:
     from pathlib import Path
 
-    from ._report import figure, fmt_num, markdown, provenance_line, save, write_csv_and_parquet
+    from ._report import figure, markdown, provenance_line, save, write_csv_and_parquet
 
     tag = "quick" if quick else "full"
     be = best_eps(table)

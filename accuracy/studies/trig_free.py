@@ -203,8 +203,6 @@ def conclusions(w) -> str:
         small = tf.sort_values(["worst_setup_k_le_16", "cost"]).iloc[0]
         acos_r = g[g.setup == "acos"].iloc[0]
         atan_r = g[g.setup == "atan2"].iloc[0]
-        within = g[g.trig_free & (g.worst_setup <= 2 * acos_r.worst_setup)].sort_values("cost")
-        within2 = g[g.trig_free & (g.worst_setup <= 2 * atan_r.worst_setup)].sort_values("cost")
         lines.append(
             f"- {dt}: the most accurate trig-free setup (within 1% of the best over all k, then best for "
             f"k <= 16) is "
@@ -249,7 +247,7 @@ def report(table: pd.DataFrame, *, results_dir="results", figures_dir="figures",
            quick=False) -> list:
     from pathlib import Path
 
-    from ._report import figure, fmt_num, markdown, provenance_line, save, write_csv_and_parquet
+    from ._report import figure, markdown, provenance_line, save, write_csv_and_parquet
 
     tag = "quick" if quick else "full"
     w = worst(table)
