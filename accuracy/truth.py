@@ -60,7 +60,7 @@ def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def _curve(ctx, m, f, k, steps):
+def _curve(ctx, m, f, k):
     """The exact samples n = 0..k of method ``m`` for one channel; f holds its fields."""
     kk = ctx.mpf(k)
     if m.exact == "constant":
@@ -157,7 +157,7 @@ def _scanline(ctx, ops, m, fb, choice, rows, k, eps, shininess, normalize, fast=
             if vals is not None:
                 chans.append(vals)
                 continue
-        vals = _curve(ctx, use, f, k, k)
+        vals = _curve(ctx, use, f, k)
         if spec and use.interpolates != "intensity":
             vals = [ctx.power(max(v, 0), shininess) for v in vals]
         chans.append(vals)

@@ -49,7 +49,7 @@ def measure(cfg: Config, dtype: str) -> tuple:
     for k in cfg.ks:
         curves = {}
         for name, m in METHODS.items():
-            key = m.exact if m.exact in ("gouraud", "phong") else "slerp"
+            key = m.ideal
             if key not in curves:
                 curves[key] = truth.shade(key, na, nb, light, k, dtype=dtype)
             got = [shade(name, na, nb, light, k, dtype=dtype, backend=be).astype(np.float64)
@@ -67,7 +67,7 @@ def declare(cfg: Config, dtype: str, theta, err) -> dict:
         b_ = m.bound
         kappa = b_.kappa(theta)
         scale = 1 / theta if b_.growth_scale == "theta" else np.ones_like(theta)
-        base = m.exact if m.exact in ("gouraud", "phong") else "slerp"
+        base = m.ideal
         k_max = cfg.ks[0]
         for k in cfg.ks[1:]:
             if err[name, k].max() * p.unit_roundoff > cfg.usable:

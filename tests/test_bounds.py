@@ -17,7 +17,7 @@ BACKENDS = ("numpy", "jax")
 def exact_curve(cache, name, dtype, k, design):
     """Truth for the design; the slerp family shares one curve (test_truth proves it)."""
     m = METHODS[name]
-    curve = m.exact if m.exact in ("gouraud", "phong") else "slerp"
+    curve = m.ideal
     key = (curve, dtype, k, design)
     if key not in cache:
         na, nb, light, _ = DESIGNS[design](dtype)
@@ -78,7 +78,7 @@ def test_k_65536(truth_cache, dtype):
     k = 65536
     exact = {}
     for name, m in METHODS.items():
-        curve = m.exact if m.exact in ("gouraud", "phong") else "slerp"
+        curve = m.ideal
         if curve not in exact:
             exact[curve] = truth.shade(curve, na, nb, light, k, dtype=dtype)
         got = shade(name, na, nb, light, k, dtype=dtype, backend="jax").astype(np.float64)

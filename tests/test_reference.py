@@ -61,7 +61,7 @@ def test_float64_methods_within_bound_of_reference(reference, method):
     cases, values = reference
     na, nb, light = _vectors(cases)
     m = METHODS[method]
-    curve = m.exact if m.exact in ("gouraud", "phong") else "slerp"
+    curve = m.ideal
     theta = cases.theta.astype(float).to_numpy()
     for k in (8, 64):
         sub = values[values.k == k].sort_values(["case", "n"])

@@ -93,12 +93,13 @@ def test_small_angle_gap_of_nlerp(theta):
 
 
 def test_recurrence_truths_equal_slerp_for_exact_setups():
-    # with an exact setup every slerp-family method's exact value is the slerp curve
+    # with an exact setup every slerp-family method's exact value is the slerp curve:
+    # what Method.ideal says, and what the bound tests rely on to share one truth
     na, nb, light, _ = samples.bound_set("float32", n_regular=4, n_edge=2)
     ref = truth.shade("slerp", na, nb, light, 12, dtype="float32", as_mpf=True)
     ctx = truth.context(128)
     for name, m in METHODS.items():
-        if m.exact in ("gouraud", "phong"):
+        if m.ideal != "slerp":
             continue
         for setup in ("acos", "atan2"):
             got = truth.shade(name, na, nb, light, 12, dtype="float32", setup=setup, as_mpf=True)

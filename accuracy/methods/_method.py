@@ -74,3 +74,12 @@ class Method:
     interpolates: str = "cosine"    # "intensity" for Gouraud: specular is lerped after the power
     claimed_cost: dict = field(default_factory=dict)
     claim_source: str = ""
+
+    @property
+    def ideal(self) -> str:
+        """The ideal curve equal to this method's exact value under an exact setup.
+
+        Gouraud and Phong are their own; every slerp-family method (closed forms
+        slerp, power, two_term) is exact slerp when the setup is exact (acos, atan2).
+        """
+        return self.exact if self.exact in ("gouraud", "phong", "constant") else "slerp"
