@@ -10,8 +10,11 @@
   (MATH.md sec. 3). Results name which arithmetic produced them.
 
 A backend is a small namespace: its array module ``xp``, a ``recur`` that runs a
-step function ``k`` times (a Python loop over vector operations, or ``lax.scan``), and
-``ratio`` for the per-scanline parameter ``n / k`` rounded once to the format.
+step function ``k`` times (a Python loop over vector operations, or ``lax.scan``),
+``ratio`` for the per-scanline parameter ``n / k`` rounded once to the format, and
+``native(name, params, steps)``: the whole recurrence as one native kernel
+(``accuracy.native``, jax only, the same values as ``recur`` bitwise), or None where
+there is none and the method runs its step function through ``recur``.
 """
 
 from __future__ import annotations
@@ -92,12 +95,23 @@ def _jax_recur(step, init, length, tile=TILE):
     return buf[:, :length].T.reshape((length,) + y.shape)
 
 
+def _no_native(name, params, steps):
+    return None
+
+
+def _jax_native(name, params, steps):
+    from . import native
+
+    return native.call(name, params, steps)
+
+
 @dataclass(frozen=True)
 class Backend:
     name: str
     xp: object
     recur: Callable
     exact_ratio: Callable   # (numerator, denominator, Format) -> quotient rounded once to Format
+    native: Callable = _no_native
 
     def cast(self, x, fmt: Format):
         return self.xp.asarray(x).astype(fmt.np_dtype)
@@ -119,20 +133,27 @@ def numpy_backend() -> Backend:
     return Backend("numpy", np, _np_recur, _np_ratio)
 
 
-def jax_backend() -> Backend:
+def jax_backend(native: bool = False) -> Backend:
+    """The jax backend; ``native=True`` lets the recurrences run as native kernels."""
     import jax.numpy as jnp
 
-    return Backend("jax", jnp, _jax_recur, _jax_ratio)
+    return Backend("jax", jnp, _jax_recur, _jax_ratio, _jax_native if native else _no_native)
 
 
 BACKENDS = ("jax", "numpy")
 
 
-def resolve(name: str) -> Backend:
+def resolve(name: str, native: bool | None = None) -> Backend:
+    """The backend ``name``; for jax, native kernels unless ``native`` is False (None:
+    as the environment says, ``accuracy.native.wanted``)."""
     if name == "numpy":
         return numpy_backend()
     if name == "jax":
-        return jax_backend()
+        if native is None:
+            from . import native as native_mod
+
+            native = native_mod.wanted()
+        return jax_backend(native)
     raise ValueError(f"backend: unknown backend {name!r}; valid: {', '.join(BACKENDS)}")
 
 

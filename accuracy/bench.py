@@ -8,14 +8,22 @@ In one run, on a grid of S scanlines x (k+1) samples (default 4096 x 1025, ``--q
 256 x 129):
 
 - floors: the time to write an output of the same shape and dtype - jitted ``full``
-  into a fresh buffer (the regime every kernel is in: it writes a fresh output), into a
-  donated buffer still in cache ("warm"), the same after 512 MB of other memory
-  traffic ("cold"), and numpy's ``fill`` into a preallocated array;
+  into a fresh buffer (the regime every kernel is in: it writes a fresh output), in
+  rounds interleaved with numpy's ``fill`` ("fresh") and back to back ("hot": the
+  allocator hands the same memory back, still in cache); into a donated buffer, back to
+  back ("warm"); the same after 512 MB of other memory traffic ("cold"); and numpy's
+  ``fill`` into a preallocated array;
 - every method x backend x dtype: the compiled pipeline (``shading.pipeline``: setup,
   kernel, fallback) after warm-up and compilation, median over repeated runs, each run
   on the next of several input sets (so that no run finds its inputs in cache), rounds
-  interleaved across methods so that a shared machine's load falls on all alike; and
-  ``accuracy.shade`` end to end (input checks, host copy) beside it;
+  interleaved across methods so that a shared machine's load falls on all alike; then
+  (jax) the same runs back to back ("hot"), against the hot floor; and
+  ``accuracy.shade`` end to end (input checks, host copy) beside it.
+  ``floor_ratio`` is interleaved over the interleaved fresh floor, ``floor_ratio_hot``
+  back to back over back to back: each compares like with like. Between interleaved
+  runs the other programs' outputs (16.8 MB each at the default size) push this one's
+  out of the caches, the floor's included, so ``floor_ratio`` can be below 1 where a
+  kernel writes its output in a more cache-friendly order than XLA's fill;
 - scaling: seconds against k and against S, with the fitted exponent of a power law;
 - the paper's inner-loop argument: De Moivre's six multiplies against Phong's square
   root and division, as measured;
@@ -38,6 +46,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from . import native
 
 RECORD_FIELDS = ("method", "backend", "dtype", "scanlines", "k", "seconds", "pixels_per_second",
                  "floor_ratio")
@@ -127,6 +137,7 @@ def environment() -> dict:
                      "mpmath_backend": mpmath.libmp.BACKEND},
         "git_commit": _git_commit(),
         "xla_flags": os.environ.get("XLA_FLAGS", ""),
+        "native": native.describe(),
     }
 
 
@@ -166,6 +177,17 @@ class Interleaved:
                 once()
                 times.append(time.perf_counter() - t0)
         return {name: _stats(times) for name, (_, times) in self.cands.items()}
+
+
+def back_to_back(once, runs: int) -> dict:
+    """``once`` run ``runs`` times in a row (after one untimed run): the hot regime."""
+    once()
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        once()
+        times.append(time.perf_counter() - t0)
+    return _stats(times)
 
 
 def _stats(times) -> dict:
@@ -227,9 +249,10 @@ def floors(shape, dtype: str, cfg: BenchConfig) -> dict:
 
         bench = Interleaved()
         bench.add("fresh", once_fresh)
-        bench.add("warm", once_warm)
         bench.add("numpy", once_numpy)
         got = bench.run(max(cfg.repeats, 5))
+        got["hot"] = back_to_back(once_fresh, max(cfg.repeats, 5))
+        got["warm"] = back_to_back(once_warm, max(cfg.repeats, 5))
         evict = np.zeros(cfg.cold_bytes // 8)
         cold = []
         for _ in range(max(cfg.repeats // 2, 3)):
@@ -257,8 +280,9 @@ def _record(method, backend, dtype, scanlines, k, st, floor, extra=None) -> dict
     if floor:
         rec["floor_ratio"] = st["seconds"] / floor["fresh"]["seconds"]
         rec["floor_ratio_of_minima"] = st["seconds_min"] / floor["fresh"]["seconds_min"]
-        rec["floor_ratio_warm"] = st["seconds"] / floor["warm"]["seconds"]
         rec["floor_ratio_cold"] = st["seconds"] / floor["cold"]["seconds"]
+        if "seconds_hot" in (extra or {}) and "hot" in floor:
+            rec["floor_ratio_hot"] = extra["seconds_hot"] / floor["hot"]["seconds"]
     else:
         rec["floor_ratio"] = None
     rec.update(extra or {})
@@ -279,6 +303,7 @@ def time_methods(cfg: BenchConfig, methods_, dtype: str, backend: str, floor, lo
         ends[m] = (lambda m=m: [shading.shade(m, *s, k, dtype=dtype, backend=backend) for s in sets[:1]])
     rounds = cfg.repeats if backend == "jax" else cfg.numpy_repeats
     got = bench.run(rounds)
+    hot = {m: back_to_back(bench.cands[m][0], rounds) for m in methods_} if backend == "jax" else {}
     recs = []
     for m in methods_:
         e2e = Interleaved()
@@ -286,8 +311,10 @@ def time_methods(cfg: BenchConfig, methods_, dtype: str, backend: str, floor, lo
         ends[m]()
         st_e2e = e2e.run(max(1, min(3, rounds)))["shade"]
         floor_b = floor if backend == "jax" else _numpy_floor(floor)
-        rec = _record(m, backend, dtype, S, k, got[m], floor_b,
-                      {"seconds_shade": st_e2e["seconds"], "timed": "shading.pipeline"})
+        extra = {"seconds_shade": st_e2e["seconds"], "timed": "shading.pipeline"}
+        if m in hot:
+            extra.update(seconds_hot=hot[m]["seconds"], seconds_hot_min=hot[m]["seconds_min"])
+        rec = _record(m, backend, dtype, S, k, got[m], floor_b, extra)
         recs.append(rec)
         log(_row(rec))
     return recs
@@ -415,9 +442,11 @@ def memory(cfg: BenchConfig, log, method="demoivre", chunk=None, multiples=(2, 8
 def _row(rec) -> str:
     fr = rec.get("floor_ratio")
     frs = "   -  " if fr is None else f"{fr:6.2f}"
-    frw = rec.get("floor_ratio_warm")
+    frh = rec.get("floor_ratio_hot")
     frc = rec.get("floor_ratio_cold")
-    extra = "" if frw is None else f"  warm {frw:6.2f}  cold {frc:6.2f}"
+    extra = "" if frc is None else f"  cold {frc:6.2f}"
+    if frh is not None:
+        extra += f"  hot {rec['seconds_hot'] * 1e3:7.2f} ms x {frh:5.2f}"
     return (f"  {rec['method']:<16} {rec['backend']:<6} {rec['dtype']:<9} {rec['seconds'] * 1e3:9.2f} ms "
             f"{rec['pixels_per_second'] / 1e6:9.1f} Mpx/s  floor x{frs}{extra}")
 
@@ -452,20 +481,26 @@ def _targets(result: dict) -> list:
     def mm(r):
         return f", min/min {r['seconds_min'] / fl['seconds_min']:.2f}" if fl else ""
 
-    r = by.get(("demoivre", "jax", "float32"))
-    if r:
-        add("demoivre, jax, float32", "<= 1.5 x floor", f"{r['floor_ratio']:.2f} x (warm {r['floor_ratio_warm']:.2f}, "
-            f"cold {r['floor_ratio_cold']:.2f}{mm(r)})", r["floor_ratio"] <= 1.5)
+    def ratios(r):
+        hot = r.get("floor_ratio_hot")
+        return (f"{r['floor_ratio']:.2f} x (cold {r['floor_ratio_cold']:.2f}{mm(r)})",
+                "-" if hot is None else f"{hot:.2f} x")
+
+    def kernel_rows(m, target, limit):
+        r = by.get((m, "jax", "float32"))
+        if not r:
+            return
+        inter, hot = ratios(r)
+        add(f"{m}, jax, float32, interleaved", target, inter, r["floor_ratio"] <= limit if limit else "-")
+        if r.get("floor_ratio_hot") is not None:
+            add(f"{m}, jax, float32, back to back", target, hot, r["floor_ratio_hot"] <= limit if limit else "-")
+
+    kernel_rows("demoivre", "<= 1.5 x floor", 1.5)
     for m, meth in METHODS.items():
-        r = by.get((m, "jax", "float32"))
-        if r and meth.recurrence and m != "demoivre":
-            add(f"{m}, jax, float32", "<= 2 x floor",
-                f"{r['floor_ratio']:.2f} x (cold {r['floor_ratio_cold']:.2f}{mm(r)})", r["floor_ratio"] <= 2)
+        if meth.recurrence and m != "demoivre":
+            kernel_rows(m, "<= 2 x floor", 2)
     for m in ("phong", "slerp"):
-        r = by.get((m, "jax", "float32"))
-        if r:
-            add(f"{m}, jax, float32", "reported", f"{r['floor_ratio']:.2f} x (cold {r['floor_ratio_cold']:.2f}{mm(r)})",
-                "-")
+        kernel_rows(m, "reported", None)
     for t in result.get("truth", []):
         if t["fast"]:
             rate = t.get("pixels_per_cpu_second", t["pixels_per_second"])
@@ -485,6 +520,14 @@ def _targets(result: dict) -> list:
         return []
     return ([f"## The targets ({c['scanlines']} x {c['k'] + 1}, this machine, this run)", "",
              "| what | target | measured | |", "|---|---|---|---|"] + rows + [""])
+
+
+def _native_words(env) -> str:
+    n = env.get("native") or {}
+    if n.get("native"):
+        return (f"native kernels (`accuracy.native`, {n.get('compiler')}, `{n.get('flags')}`; "
+                "bitwise the XLA loop's values)")
+    return f"XLA loops ({n.get('reason', 'native kernels not recorded')})"
 
 
 def markdown(result: dict) -> str:
@@ -508,28 +551,34 @@ def markdown(result: dict) -> str:
     L += _targets(result)
     L += ["## Floors: writing the output once", "",
           "Median (fastest) of the runs.", "",
-          "| dtype | jitted, fresh buffer | warm (donated, in cache) | cold (after "
-          f"{c['cold_bytes'] // 2 ** 20} MB traffic) | numpy fill |", "|---|---|---|---|---|"]
+          "| dtype | jitted, fresh buffer, interleaved | the same, back to back (hot) | donated buffer, "
+          f"back to back (warm) | cold (after {c['cold_bytes'] // 2 ** 20} MB traffic) | numpy fill |",
+          "|---|---|---|---|---|---|"]
     for d, f in result["floors"].items():
-        cell = lambda st: f"{st['seconds'] * 1e3:.3f} ms ({st['seconds_min'] * 1e3:.3f})"  # noqa: E731
-        L.append(f"| {d} | {cell(f['fresh'])} | {cell(f['warm'])} | {cell(f['cold'])} | {cell(f['numpy'])} |")
-    L += ["", "`floor_ratio` is seconds over the fresh-buffer floor (the kernels write fresh outputs "
-          "too); numpy-backend ratios are over numpy's fill. A ratio below 1 means the floor's own "
-          "program wrote the same bytes more slowly than the method's did (float64's output passes "
-          "32 MB, glibc's largest mmap threshold, so its fresh buffers may be new pages each call): "
-          "compare methods within a dtype, and with the cold column.", ""]
+        cell = lambda st: "-" if st is None else f"{st['seconds'] * 1e3:.3f} ms ({st['seconds_min'] * 1e3:.3f})"  # noqa: E731
+        L.append(f"| {d} | {cell(f['fresh'])} | {cell(f.get('hot'))} | {cell(f['warm'])} | {cell(f['cold'])} | "
+                 f"{cell(f['numpy'])} |")
+    L += ["", "`floor_ratio` is seconds over the fresh-buffer floor, both in interleaved rounds (the "
+          "kernels write fresh outputs too); `hot` is a method's runs back to back over the hot floor. "
+          "Numpy-backend ratios are over numpy's fill. Between interleaved runs the other programs' "
+          "outputs push this one's out of the caches, the floor's included, so an interleaved ratio "
+          "below 1 means the kernel wrote its output in a more cache-friendly order than XLA's fill "
+          "(float64's output also passes 32 MB, glibc's largest mmap threshold, so its fresh buffers "
+          "may be new pages each call): compare methods within a dtype and a regime.", ""]
     L += ["## Methods", "",
-          "Medians; `min/min` is the fastest run over the fastest floor run, less moved by a shared machine.", "",
-          "| method | backend | dtype | ms | e2e ms | Mpx/s | floor_ratio | warm | cold | min/min |",
-          "|---|---|---|---|---|---|---|---|---|---|"]
+          "Medians; `min/min` is the fastest run over the fastest floor run, less moved by a shared machine. "
+          "Recurrences on the jax backend ran as " + _native_words(env) + ".", "",
+          "| method | backend | dtype | ms | e2e ms | Mpx/s | floor_ratio | cold | min/min | hot ms | hot ratio |",
+          "|---|---|---|---|---|---|---|---|---|---|---|"]
     floors_ = result["floors"]
     for r in result["records"]:
         fr = lambda key: "-" if r.get(key) is None else f"{r[key]:.2f}"  # noqa: E731
         f = floors_.get(r["dtype"], {}).get("fresh" if r["backend"] == "jax" else "numpy")
         mm = "-" if not f else f"{r['seconds_min'] / f['seconds_min']:.2f}"
+        hot = "-" if r.get("seconds_hot") is None else f"{r['seconds_hot'] * 1e3:.2f}"
         L.append(f"| {r['method']} | {r['backend']} | {r['dtype']} | {r['seconds'] * 1e3:.2f} | "
                  f"{r.get('seconds_shade', float('nan')) * 1e3:.1f} | {r['pixels_per_second'] / 1e6:.1f} | "
-                 f"{fr('floor_ratio')} | {fr('floor_ratio_warm')} | {fr('floor_ratio_cold')} | {mm} |")
+                 f"{fr('floor_ratio')} | {fr('floor_ratio_cold')} | {mm} | {hot} | {fr('floor_ratio_hot')} |")
     L += ["", "## The paper's inner-loop argument, measured", "",
           "| backend | dtype | De Moivre ms | Phong ms | De Moivre / Phong | faster |", "|---|---|---|---|---|---|"]
     for r in result["inner_loop"]:
@@ -571,7 +620,8 @@ def run_bench(cfg: BenchConfig, log=print, truth=True, do_scaling=True, do_memor
     for d in cfg.dtypes:
         fl[d] = floors(shape, d, cfg)
         f = fl[d]
-        log(f"floor {d}: fresh {f['fresh']['seconds'] * 1e3:.3f} ms, warm {f['warm']['seconds'] * 1e3:.3f} ms, "
+        log(f"floor {d}: fresh {f['fresh']['seconds'] * 1e3:.3f} ms, hot {f['hot']['seconds'] * 1e3:.3f} ms, "
+            f"warm {f['warm']['seconds'] * 1e3:.3f} ms, "
             f"cold {f['cold']['seconds'] * 1e3:.3f} ms, numpy fill {f['numpy']['seconds'] * 1e3:.3f} ms")
         for b in cfg.backends:
             recs += time_methods(cfg, methods_, d, b, fl[d], log)

@@ -7,6 +7,8 @@ practice of stamping every results file with commit, seed, flags and sample coun
 - ``git_commit`` (and ``git_dirty``) of the working tree that ran,
 - ``versions``: python and the packages the numbers depend on,
 - ``xla_flags``: the ``XLA_FLAGS`` environment variable (XLA's fusion decides FMAs),
+- ``native``: whether the jax backend's recurrences ran as native kernels
+  (``accuracy.native.describe``; the values are the XLA loop's either way),
 - whatever the caller passes: ``seed``, sizes, ``arithmetic``, ``truth_prec`` ...
 
 ``write_table(df, path, **provenance)`` stores the provenance twice: as a JSON entry
@@ -31,6 +33,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from . import native
 
 METADATA_KEY = b"accuracy.provenance"
 
@@ -67,6 +71,7 @@ def collect(**extra) -> dict:
     info = dict(git_state())
     info["versions"] = versions()
     info["xla_flags"] = os.environ.get("XLA_FLAGS", "")
+    info["native"] = native.describe()
     info["machine"] = f"{platform.system()} {platform.machine()}"
     info.update(extra)
     return info

@@ -12,8 +12,9 @@ The pipeline for a batch of scanlines (MATH.md sec. 1), all in the studied forma
 5. scanlines with theta < eps take the fallback (``constant``: the paper's Z = (1,0);
    ``gouraud``; ``phong``).
 
-Backends: ``jax`` (jit; XLA's fused multiply-adds) and ``numpy`` (per-operation
-rounding). Nothing comes back silently as NaN: a non-finite result raises, naming the
+Backends: ``jax`` (jit; XLA's fused multiply-adds; the recurrences as native kernels
+with the same values, ``accuracy.native``, unless ``ACCURACY_NATIVE=0``) and ``numpy``
+(per-operation rounding). Nothing comes back silently as NaN: a non-finite result raises, naming the
 scanline.
 """
 
@@ -26,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import backends, inputs, methods
+from . import native as native_mod
 from . import setup as setup_mod
 from .dtypes import Format, resolve as resolve_dtype
 from .ops import ArrayOps, dot3
@@ -51,6 +53,7 @@ class Config:
     normalize: bool
     use_fallback: bool
     per_scanline_k: bool
+    native: bool = False     # recurrences as native kernels (jax only; same values)
 
 
 def normalize(v, xp):
@@ -77,7 +80,7 @@ def compute(cfg: Config, na, nb, light, view, k, eps, shininess):
 
     Returns (channels (C, S, steps+1), antipodal flags (S,)).
     """
-    bk = backends.resolve(cfg.backend)
+    bk = backends.resolve(cfg.backend, native=cfg.native)
     fmt = resolve_dtype(cfg.dtype)
     xp = bk.xp
     ops = ArrayOps(xp)
@@ -165,7 +168,8 @@ def _configure(method, na, nb, light, k, *, dtype, backend, setup, eps, fallback
             raise ValueError(f"shininess: must be finite and > 0, got {shininess}")
     batch = inputs.prepare(na, nb, light, k, view, fmt)
     cfg = Config(m.name, fallback, choice.label, fmt.name, backend, batch.steps,
-                 view is not None, bool(normalize), eps > 0, np.ndim(batch.k) > 0)
+                 view is not None, bool(normalize), eps > 0, np.ndim(batch.k) > 0,
+                 backend == "jax" and native_mod.wanted())
     return cfg, batch, eps, shininess, fmt
 
 

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from accuracy import backends, bench, cli, methods, samples, shading
+from accuracy import backends, bench, cli, methods, native, samples, shading
 
 RECURRENCES = [m for m, v in methods.METHODS.items() if v.recurrence]
 
@@ -85,10 +85,13 @@ def test_bench_quick_json_writes_well_formed_records(tmp_path, capsys):
         assert r["pixels_per_second"] == pytest.approx(64 * 33 / r["seconds"])
         fl = floor["fresh" if r["backend"] == "jax" else "numpy"]["seconds"]
         assert r["floor_ratio"] == pytest.approx(r["seconds"] / fl)
-    for regime in ("fresh", "warm", "cold", "numpy"):
+        if r["backend"] == "jax":     # back to back, over the back-to-back floor
+            assert r["floor_ratio_hot"] == pytest.approx(r["seconds_hot"] / floor["hot"]["seconds"])
+    for regime in ("fresh", "hot", "warm", "cold", "numpy"):
         assert floor[regime]["seconds"] > 0
     env = result["environment"]
     assert env["machine"]["cores"] >= 1 and env["versions"]["jax"]
+    assert env["native"] == native.describe()
     assert {r["backend"] for r in result["inner_loop"]} == {"jax", "numpy"}
     for s in result["scaling"].values():
         assert len(s["values"]) == len(s["seconds"]) and np.isfinite(s["exponent"])

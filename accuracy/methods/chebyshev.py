@@ -14,6 +14,9 @@ def chebyshev(wa, wt, cos_phi, sin_phi, steps, *, bk, fmt):
     xp = bk.xp
     i1 = wa * cos_phi + wt * sin_phi
     two_c = 2.0 * cos_phi
+    out = bk.native("chebyshev", (wa, i1, two_c), steps)
+    if out is not None:     # the same steps in one native kernel (accuracy.native)
+        return out
 
     def step(pair):
         prev, cur = pair

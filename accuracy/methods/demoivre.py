@@ -11,6 +11,9 @@ from ._common import assemble
 
 
 def demoivre(wa, wt, cos_phi, sin_phi, steps, *, bk, fmt):
+    out = bk.native("demoivre", (wa, wt, cos_phi, sin_phi), steps)
+    if out is not None:     # the same steps in one native kernel (accuracy.native)
+        return out
     xp = bk.xp
     one = xp.ones_like(cos_phi)
 

@@ -35,6 +35,9 @@ def prefix_products(re, im, xp):
 
 
 def demoivre_prefix(wa, wt, cos_phi, sin_phi, steps, *, bk, fmt):
+    out = bk.native("prefix", (wa, wt, cos_phi, sin_phi), steps)
+    if out is not None:     # the same products in one native kernel (accuracy.native)
+        return out
     xp = bk.xp
     shape = (steps,) + cos_phi.shape
     zr, zi = prefix_products(xp.broadcast_to(cos_phi, shape), xp.broadcast_to(sin_phi, shape), xp)

@@ -16,6 +16,9 @@ def reinsch(wa, wt, sin_phi, sin_half_phi, steps, *, bk, fmt):
     lam = -4.0 * (sin_half_phi * sin_half_phi)
     d1 = wa * (0.5 * lam) + wt * sin_phi
     i1 = wa + d1
+    out = bk.native("reinsch", (wa, i1, d1, lam), steps)
+    if out is not None:     # the same steps in one native kernel (accuracy.native)
+        return out
 
     def step(state):
         d, cur = state

@@ -14,6 +14,9 @@ def singleton(wa, wt, sin_phi, sin_half_phi, steps, *, bk, fmt):
     xp = bk.xp
     a = 2.0 * (sin_half_phi * sin_half_phi)
     b = sin_phi
+    out = bk.native("singleton", (wa, wt, a, b), steps)
+    if out is not None:     # the same steps in one native kernel (accuracy.native)
+        return out
     one = xp.ones_like(sin_phi)
 
     def step(z):

@@ -1,0 +1,188 @@
+"""Native CPU kernels for the sequential recurrences, compiled on first use.
+
+XLA on the CPU runs a loop of k steps as k small kernel launches, about 5-9 us a step
+(PERF-NOTES.md): for 4096 scanlines x 1025 samples, 9-13 ms against a floor of 0.5 ms
+for writing the output. ``recur.cc`` runs a whole recurrence in one XLA custom call
+(``jax.ffi``): 32 scanlines a block in SIMD lanes, tiles of 16 steps transposed in
+registers and written as whole cache lines of the samples-contiguous output, the blocks
+split over XLA's intra-op threads.
+
+The arithmetic is not changed: each step is the method's own expression with the fused
+multiply-adds XLA puts in the pure-XLA loop (LLVM fuses the first product of a sum or
+difference), written out with ``std::fma`` and compiled with ``-ffp-contract=off``.
+``tests/test_native.py`` checks every kernel bitwise against the XLA loop, so results
+name the arithmetic ``jax`` either way. Float32 and float64 only; float16 and bfloat16
+(which XLA widens inside its fused kernels) stay on the XLA loop.
+
+The kernels are built with the machine's C++ compiler (``$CXX``, else ``c++`` or ``g++``)
+against the FFI headers that ship with jaxlib, into ``$ACCURACY_CACHE`` (default
+``~/.cache/accuracy``), keyed by the source, flags, compiler, jaxlib and CPU. Where
+that fails, a warning says why and the XLA loop runs (same values, slower).
+``ACCURACY_NATIVE=0`` turns the kernels off; ``describe()`` says what is in use, for
+provenance.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+import warnings
+from pathlib import Path
+
+SOURCE = Path(__file__).with_name("recur.cc")
+
+# name -> number of parameters (the kernel's own check repeats it)
+KERNELS = {"demoivre": 4, "singleton": 4, "chebyshev": 3, "reinsch": 4, "prefix": 4}
+
+FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=off", "-std=c++17",
+         "-shared", "-fPIC")
+
+
+def wanted() -> bool:
+    """Whether the environment allows the kernels (``ACCURACY_NATIVE=0`` does not)."""
+    return os.environ.get("ACCURACY_NATIVE", "1").strip().lower() not in ("0", "false", "no", "off")
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("ACCURACY_CACHE")
+    return Path(root) if root else Path.home() / ".cache" / "accuracy"
+
+
+def compiler() -> str | None:
+    for name in (os.environ.get("CXX"), "c++", "g++", "clang++"):
+        if name and shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+def _cpu_signature() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags"):
+                return line
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _compiler_version(cxx: str) -> str:
+    try:
+        return subprocess.run([cxx, "--version"], capture_output=True, text=True,
+                              timeout=30).stdout.splitlines()[0]
+    except (OSError, subprocess.SubprocessError, IndexError):
+        return "unknown"
+
+
+def build(cache: Path | None = None, cxx: str | None = None) -> Path:
+    """Compile ``recur.cc`` (once per source, flags, compiler, jaxlib and CPU); the .so path.
+
+    Raises RuntimeError with the compiler's message when it cannot be built. Safe to call
+    from several processes at once (each writes a temporary file, then renames it).
+    """
+    import jax.ffi
+    import jaxlib
+
+    cxx = cxx or compiler()
+    if cxx is None:
+        raise RuntimeError("no C++ compiler found (set CXX)")
+    cache = Path(cache) if cache is not None else cache_dir()
+    src = SOURCE.read_bytes()
+    version = _compiler_version(cxx)
+    key = hashlib.sha256(b"\0".join([src, " ".join(FLAGS).encode(), version.encode(),
+                                     jaxlib.__version__.encode(), _cpu_signature().encode()]))
+    target = cache / f"recur-{key.hexdigest()[:16]}.so"
+    if target.exists():
+        return target
+    cache.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".recur-", suffix=".so", dir=cache)
+    os.close(fd)
+    cmd = [cxx, *FLAGS, f"-I{jax.ffi.include_dir()}", str(SOURCE), "-o", tmp]
+    try:
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        if res.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)} failed:\n{res.stderr[-2000:]}")
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return target
+
+
+def unsupported_cpu() -> str | None:
+    """Why this CPU is not one the kernels' rounding is known for, or None.
+
+    The kernels fuse the products XLA fuses; XLA fuses only where the CPU has a fused
+    multiply-add, and its choice was checked on x86-64 (tests/test_native.py). Elsewhere
+    (no FMA, another architecture) the XLA loop runs.
+    """
+    if platform.machine().lower() not in ("x86_64", "amd64"):
+        return f"checked on x86-64 only, this is {platform.machine()}"
+    flags = _cpu_signature().split()
+    if "fma" not in flags:
+        return "the CPU reports no fused multiply-add (fma), so XLA fuses none"
+    return None
+
+
+@functools.lru_cache(maxsize=1)
+def _load():
+    """(library, None) once built and registered with XLA, or (None, reason)."""
+    why = unsupported_cpu()
+    if why is not None:
+        return None, why
+    try:
+        import jax.ffi
+
+        path = build()
+        lib = ctypes.CDLL(str(path))
+        for name in KERNELS:
+            jax.ffi.register_ffi_target(f"accuracy_{name}", jax.ffi.pycapsule(getattr(lib, f"accuracy_{name}")),
+                                        platform="cpu")
+        return (lib, path), None
+    except Exception as e:     # any failure leaves the XLA loop, which gives the same values
+        reason = f"{type(e).__name__}: {e}"
+        warnings.warn(f"accuracy.native: kernels unavailable, using the XLA loop ({reason})",
+                      RuntimeWarning, stacklevel=3)
+        return None, reason
+
+
+def available() -> bool:
+    return _load()[0] is not None
+
+
+def describe() -> dict:
+    """What a computation on the jax backend uses for the recurrences, for provenance."""
+    if not wanted():
+        return {"native": False, "reason": "ACCURACY_NATIVE=0"}
+    lib, reason = _load()
+    if lib is None:
+        return {"native": False, "reason": reason}
+    cxx = compiler()
+    return {"native": True, "library": lib[1].name, "compiler": _compiler_version(cxx) if cxx else None,
+            "flags": " ".join(FLAGS)}
+
+
+def call(name: str, params, steps: int):
+    """The kernel ``name`` on ``params`` (arrays broadcasting to (...,)): (..., steps + 1).
+
+    Returns None where it does not apply (a format other than float32 and float64, or the
+    kernels unavailable); the caller then runs the XLA loop.
+    """
+    import jax
+    import jax.numpy as jnp
+
+    if len(params) != KERNELS[name]:
+        raise ValueError(f"{name}: {KERNELS[name]} parameters, got {len(params)}")
+    dtype = jnp.result_type(*params)
+    if dtype not in (jnp.float32, jnp.float64) or not available():
+        return None
+    ps = jnp.broadcast_arrays(*[jnp.asarray(p).astype(dtype) for p in params])
+    shape = ps[0].shape
+    out = jax.ffi.ffi_call(f"accuracy_{name}", jax.ShapeDtypeStruct(shape + (steps + 1,), dtype),
+                           vmap_method="broadcast_all")
+    return out(*ps)

@@ -1,0 +1,397 @@
+// Native CPU kernels for the sequential recurrences, called from XLA through its FFI.
+//
+// Why: XLA on the CPU runs a loop of k steps as k small kernel launches (about 5-9 us a
+// step, PERF-NOTES.md), several times the cost of writing the output. Here one call runs
+// the whole recurrence: 16 scanlines (float32; 8 for float64) in the lanes of a SIMD
+// register, the steps in order, tiles of 16 steps transposed in registers and stored as
+// whole cache lines of the samples-contiguous (rows, k+1) output, the blocks of rows
+// split over XLA's intra-op thread pool.
+//
+// Rounding: every step is the method's own expression, with the fused multiply-adds that
+// XLA's CPU compiler (LLVM's contraction: the first product of a + or - is fused) puts
+// in the pure-XLA loop, written out with std::fma; the file is compiled with
+// -ffp-contract=off so that the compiler adds no others. tests/test_native.py checks the
+// results bitwise against the XLA loop. Subnormals: the calling thread's mode (XLA's).
+//
+// Each method is a struct of per-lane state with load (one lane's parameters) and step
+// (one step on all lanes, writing that step's sample); the first Heads samples are the
+// first Heads parameters.
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <memory>
+#include <thread>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+#include "xla/ffi/api/ffi.h"
+
+namespace ffi = xla::ffi;
+
+namespace {
+
+template <typename T> inline T fma_(T a, T b, T c) { return std::fma(a, b, c); }
+
+// -- the methods (the Python step functions in accuracy/methods/, term for term) --------
+
+// demoivre.py: zr, zi = zr c - zi s, zr s + zi c;  I = wa zr + wt zi
+template <typename T, int L> struct DeMoivre {
+  static constexpr int Params = 4, Heads = 1;
+  T zr[L], zi[L], c[L], s[L], wa[L], wt[L];
+  void load(int l, const T* const* p, int64_t i) {
+    wa[l] = p[0][i]; wt[l] = p[1][i]; c[l] = p[2][i]; s[l] = p[3][i]; zr[l] = 1; zi[l] = 0;
+  }
+  void step(T* y) {
+    for (int l = 0; l < L; ++l) {
+      T r = fma_(zr[l], c[l], -(zi[l] * s[l]));
+      T q = fma_(zr[l], s[l], zi[l] * c[l]);
+      zr[l] = r; zi[l] = q;
+      y[l] = fma_(wa[l], r, wt[l] * q);
+    }
+  }
+};
+
+// singleton.py: c, s = c - (a c + b s), s - (a s - b c);  I = wa c + wt s
+template <typename T, int L> struct Singleton {
+  static constexpr int Params = 4, Heads = 1;
+  T zc[L], zs[L], a[L], b[L], wa[L], wt[L];
+  void load(int l, const T* const* p, int64_t i) {
+    wa[l] = p[0][i]; wt[l] = p[1][i]; a[l] = p[2][i]; b[l] = p[3][i]; zc[l] = 1; zs[l] = 0;
+  }
+  void step(T* y) {
+    for (int l = 0; l < L; ++l) {
+      T c = zc[l] - fma_(a[l], zc[l], b[l] * zs[l]);
+      T s = zs[l] - fma_(a[l], zs[l], -(b[l] * zc[l]));
+      zc[l] = c; zs[l] = s;
+      y[l] = fma_(wa[l], c, wt[l] * s);
+    }
+  }
+};
+
+// chebyshev.py: I(n+1) = 2 cos(phi) I(n) - I(n-1)
+template <typename T, int L> struct Chebyshev {
+  static constexpr int Params = 3, Heads = 2;   // I(0), I(1), 2 cos(phi)
+  T prev[L], cur[L], two_c[L];
+  void load(int l, const T* const* p, int64_t i) { prev[l] = p[0][i]; cur[l] = p[1][i]; two_c[l] = p[2][i]; }
+  void step(T* y) {
+    for (int l = 0; l < L; ++l) {
+      T nxt = fma_(two_c[l], cur[l], -prev[l]);
+      prev[l] = cur[l]; cur[l] = nxt; y[l] = nxt;
+    }
+  }
+};
+
+// reinsch.py: d = d + lambda I;  I = I + d
+template <typename T, int L> struct Reinsch {
+  static constexpr int Params = 4, Heads = 2;   // I(0), I(1), d(1), lambda
+  T d[L], cur[L], lam[L];
+  void load(int l, const T* const* p, int64_t i) { cur[l] = p[1][i]; d[l] = p[2][i]; lam[l] = p[3][i]; }
+  void step(T* y) {
+    for (int l = 0; l < L; ++l) {
+      T dn = fma_(lam[l], cur[l], d[l]);
+      T nxt = cur[l] + dn;
+      d[l] = dn; cur[l] = nxt; y[l] = nxt;
+    }
+  }
+};
+
+// prefix.py: Z_n = Z_1 ... Z_n (every Z_j = Z) by the Ladner-Fischer odd/even scan, the
+// same products in the same order as prefix_products; I = wa Re(Z_n) + wt Im(Z_n).
+// On a constant sequence (every x_i = P) the scan's pair products are all P P, so each
+// level computes that once: the values are the tree's, bitwise, with half its products.
+// prepare() runs the scan below the top level; step() forms the top level's outputs.
+template <typename T, int L> struct Prefix {
+  static constexpr int Params = 4, Heads = 1;
+  T c[L], s[L], wa[L], wt[L];
+  int64_t at = 0, half = 0;
+  T* sub_re = nullptr;      // Z^2 scanned: sub[i] is the scan's output 2i + 1, i < half
+  T* sub_im = nullptr;
+  static std::vector<T>& buffer() { static thread_local std::vector<T> b; return b; }
+
+  void load(int l, const T* const* p, int64_t i) { wa[l] = p[0][i]; wt[l] = p[1][i]; c[l] = p[2][i]; s[l] = p[3][i]; }
+
+  // a b, the first factor's product fused (prefix._cmul: ar br - ai bi, ar bi + ai br)
+  __attribute__((always_inline)) static void cmul(const T* ar, const T* ai, const T* br, const T* bi,
+                                                  T* zr, T* zi) {
+    for (int l = 0; l < L; ++l) {
+      T a = ar[l], b = ai[l], x = br[l], y = bi[l];
+      zr[l] = fma_(a, x, -(b * y));
+      zi[l] = fma_(a, y, b * x);
+    }
+  }
+  // re/im[i] (i < n): the scan of n copies of P; scratch holds 2 n L values. (Writing
+  // the odd outputs in place at doubling strides instead of copying them measured slower:
+  // 2.0-2.9 ms against 1.4 ms, 4096 x 1025 float32.)
+  static void scan_const(const T* pr, const T* pi, int64_t n, T* re, T* im, T* scratch) {
+    if (n == 0) return;
+    std::memcpy(re, pr, L * sizeof(T)); std::memcpy(im, pi, L * sizeof(T));   // even[0] = x[0]
+    if (n == 1) return;
+    const int64_t m = n / 2;
+    alignas(64) T qr[L], qi[L];
+    cmul(pr, pi, pr, pi, qr, qi);                                  // every pair: P P
+    T* sr = scratch; T* si = scratch + m * L;
+    scan_const(qr, qi, m, sr, si, scratch + 2 * m * L);           // the odd outputs
+    for (int64_t i = 0; i < m; ++i) {
+      std::memcpy(re + (2 * i + 1) * L, sr + i * L, L * sizeof(T));
+      std::memcpy(im + (2 * i + 1) * L, si + i * L, L * sizeof(T));
+    }
+    for (int64_t j = 1; j <= (n - 1) / 2; ++j)                     // even: odd[j-1] x[2j]
+      cmul(sr + (j - 1) * L, si + (j - 1) * L, pr, pi, re + 2 * j * L, im + 2 * j * L);
+  }
+  void prepare(int64_t steps) {
+    at = 0; half = steps / 2;
+    auto& buf = buffer();
+    buf.resize(static_cast<size_t>(6 * (half + 1) * L));
+    sub_re = buf.data(); sub_im = sub_re + half * L;
+    if (half == 0) return;
+    alignas(64) T qr[L], qi[L];
+    cmul(c, s, c, s, qr, qi);
+    scan_const(qr, qi, half, sub_re, sub_im, sub_im + half * L);
+  }
+  void step(T* y) {                                               // output `at` of the top level
+    alignas(64) T zr[L], zi[L];
+    const T *r = zr, *i = zi;
+    if (at == 0) { r = c; i = s; }
+    else if (at % 2) { r = sub_re + (at / 2) * L; i = sub_im + (at / 2) * L; }
+    else cmul(sub_re + (at / 2 - 1) * L, sub_im + (at / 2 - 1) * L, c, s, zr, zi);
+    for (int l = 0; l < L; ++l) y[l] = fma_(wa[l], r[l], wt[l] * i[l]);
+    ++at;
+  }
+};
+
+// -- writing the output ------------------------------------------------------------------
+
+// G groups of L lanes stepped together (more independent chains to hide a step's latency).
+// Measured one thread, 4096 x 1025 float32 with 512-bit vectors: G = 1 0.89 ms, G = 2
+// 1.00 ms, G = 4 2.12 ms (register spills); in XLA on two threads G = 1 was also ahead.
+constexpr int G = 1;
+
+// A tile: v[j][l] is step j of lane l (one vector store per step).
+template <typename T, int L> struct Tile { alignas(64) T v[L][G * L]; };
+
+#if defined(__AVX512F__)
+// 16 x 16 transpose in registers: r[j] (step j, 16 lanes) -> r[l] (lane l, 16 steps)
+inline void transpose16(__m512* r) {
+  __m512 u[16];
+  for (int j = 0; j < 16; j += 2) {                 // 32-bit interleave of row pairs
+    u[j] = _mm512_unpacklo_ps(r[j], r[j + 1]);
+    u[j + 1] = _mm512_unpackhi_ps(r[j], r[j + 1]);
+  }
+  for (int j = 0; j < 16; j += 4)                   // 64-bit interleave
+    for (int h = 0; h < 2; ++h) {
+      __m512d a = _mm512_castps_pd(u[j + h]), b = _mm512_castps_pd(u[j + h + 2]);
+      r[j + 2 * h] = _mm512_castpd_ps(_mm512_unpacklo_pd(a, b));
+      r[j + 2 * h + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(a, b));
+    }
+  for (int q = 0; q < 2; ++q)                       // 128-bit blocks
+    for (int m = 0; m < 4; ++m) {
+      u[8 * q + m] = _mm512_shuffle_f32x4(r[8 * q + m], r[8 * q + 4 + m], 0x88);
+      u[8 * q + 4 + m] = _mm512_shuffle_f32x4(r[8 * q + m], r[8 * q + 4 + m], 0xdd);
+    }
+  for (int m = 0; m < 8; ++m) {                     // 256-bit halves
+    r[m] = _mm512_shuffle_f32x4(u[m], u[8 + m], 0x88);
+    r[8 + m] = _mm512_shuffle_f32x4(u[m], u[8 + m], 0xdd);
+  }
+}
+
+// Rows of float32 written by whole aligned cache lines. The rows are k+1 floats long, so
+// they start at any offset in a line; each row keeps the previous tile's 16 samples and
+// writes the aligned line that ends inside the current tile (one two-source permute).
+// Unaligned stores each wrote two partial lines, and with k+1 near a multiple of 1024 the
+// rows of a group (~4 KB apart) share cache sets, so the partial lines were evicted and
+// read back: measured 1.7-2.1 ms against 0.7 ms for a plain fill, one thread, 4096 x 1025.
+struct LineRows {
+  float* row[16];
+  int d[16];                // samples of the line that precede the current tile
+  __m512i idx[16];
+  __m512 carry[16];
+
+  void init(float* const* rows, int64_t n0) {
+    for (int l = 0; l < 16; ++l) {
+      row[l] = rows[l];
+      d[l] = static_cast<int>((reinterpret_cast<uintptr_t>(rows[l]) / sizeof(float) + n0) % 16);
+      idx[l] = _mm512_add_epi32(_mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0),
+                                _mm512_set1_epi32(16 - d[l]));
+    }
+  }
+  void put(const float* const* steps, int64_t n0, bool first) {
+    __m512 r[16];
+    for (int j = 0; j < 16; ++j) r[j] = _mm512_load_ps(steps[j]);
+    transpose16(r);
+    for (int l = 0; l < 16; ++l) {
+      __m512 line = _mm512_permutex2var_ps(carry[l], idx[l], r[l]);
+      float* at = row[l] + n0 - d[l];            // 64-byte aligned
+      if (first)
+        _mm512_mask_store_ps(at, static_cast<__mmask16>(0xFFFFu << d[l]), line);
+      else
+        _mm512_store_ps(at, line);
+      carry[l] = r[l];
+    }
+  }
+  void flush(int64_t n0_last) {                   // the carried samples past the last line
+    for (int l = 0; l < 16; ++l)
+      _mm512_mask_storeu_ps(row[l] + n0_last, static_cast<__mmask16>(0xFFFFu << (16 - d[l])), carry[l]);
+  }
+};
+#endif
+
+template <class X, class = void> struct has_prepare : std::false_type {};
+template <class X> struct has_prepare<X, std::void_t<decltype(std::declval<X&>().prepare(int64_t{}))>> : std::true_type {};
+
+// -- one block of G L rows, all samples --------------------------------------------------
+
+// Lane l of a block is row r0 + l rs (idle lanes, past ``lanes``, repeat row r0 unstored).
+
+template <template <typename, int> class M, typename T>
+void run_block(const T* const* p, T* out, int64_t n, int64_t r0, int64_t rs, int lanes) {
+  constexpr int L = 64 / sizeof(T), W = G * L;
+  M<T, W> m;
+  T* row[W];
+  for (int l = 0; l < W; ++l) {
+    int64_t r = r0 + (l < lanes ? l : 0) * rs;
+    m.load(l, p, r);
+    row[l] = out + r * n;
+  }
+  const int64_t heads = std::min<int64_t>(M<T, W>::Heads, n);
+  if constexpr (has_prepare<M<T, W>>::value) m.prepare(n - heads);
+  for (int l = 0; l < lanes; ++l)
+    for (int64_t h = 0; h < heads; ++h) row[l][h] = p[h][r0 + l * rs];
+  Tile<T, L> tile;
+  int vec_groups = 0;                       // groups written by LineRows, the rest scalar
+#if defined(__AVX512F__)
+  LineRows lines[G];
+  if constexpr (sizeof(T) == 4) {
+    vec_groups = lanes / L;
+    for (int g = 0; g < vec_groups; ++g) lines[g].init(row + g * L, heads);
+  }
+#endif
+  int64_t n0 = heads;
+  for (; n0 + L <= n; n0 += L) {            // whole tiles
+    for (int j = 0; j < L; ++j) m.step(tile.v[j]);
+#if defined(__AVX512F__)
+    if constexpr (sizeof(T) == 4) {
+      for (int g = 0; g < vec_groups; ++g) {
+        const float* steps[16];
+        for (int j = 0; j < 16; ++j) steps[j] = tile.v[j] + 16 * g;
+        lines[g].put(steps, n0, n0 == heads);
+      }
+    }
+#endif
+    for (int l = vec_groups * L; l < lanes; ++l)
+      for (int j = 0; j < L; ++j) row[l][n0 + j] = tile.v[j][l];
+  }
+#if defined(__AVX512F__)
+  if constexpr (sizeof(T) == 4) {
+    if (n0 > heads)
+      for (int g = 0; g < vec_groups; ++g) lines[g].flush(n0 - L);
+  }
+#endif
+  const int rest = static_cast<int>(n - n0);   // a last, partial tile
+  for (int j = 0; j < rest; ++j) m.step(tile.v[j]);
+  for (int l = 0; l < lanes; ++l)
+    for (int j = 0; j < rest; ++j) row[l][n0 + j] = tile.v[j][l];
+}
+
+// -- rows split over the thread pool -------------------------------------------------------
+
+// The rows a block steps together: rs rows apart, rs chosen so that the lanes' lines of one
+// tile fall in as many distinct L1 sets (64 sets of 64 bytes) as possible. Contiguous rows
+// of 1025 floats are 4100 bytes apart and all map to one or two sets (conflict misses);
+// measured one thread, 4096 x 1025: 1.45 ms contiguous, 0.98 ms two rows apart, against
+// 0.94 ms for 1000-float rows, which spread by themselves.
+inline int64_t row_step(int64_t rows, int64_t bytes_per_row, int lanes) {
+  int64_t best = 1, best_sets = -1;
+  for (int64_t rs = 1; rs <= 16 && rs * lanes <= rows; ++rs) {
+    uint64_t used[1] = {0};
+    int sets = 0;
+    for (int l = 0; l < lanes; ++l) {
+      int set = static_cast<int>((l * rs * bytes_per_row / 64) % 64);
+      if (!(used[0] >> set & 1)) { used[0] |= uint64_t{1} << set; ++sets; }
+    }
+    if (sets > best_sets) { best = rs; best_sets = sets; }
+  }
+  return best;
+}
+
+template <template <typename, int> class M, typename T>
+void run_rows(ffi::ThreadPool& pool, const T* const* params, T* out, int64_t rows, int64_t n) {
+  constexpr int W = G * 64 / sizeof(T);
+  constexpr int P = M<T, W>::Params;
+  // blocks: groups of W rows rs apart, in super-blocks of W rs rows; the rows past the
+  // last super-block in contiguous blocks, the last one partial
+  const int64_t rs = row_step(rows, n * static_cast<int64_t>(sizeof(T)), W);
+  const int64_t strided = rows / (W * rs) * rs;          // blocks in super-blocks
+  const int64_t tail0 = strided * W;                    // first row past them
+  const int64_t blocks = strided + (rows - tail0 + W - 1) / W;
+  struct Shared {
+    const T* p[P];
+    std::atomic<int64_t> next{0}, done{0};
+  };
+  auto sh = std::make_shared<Shared>();
+  for (int i = 0; i < P; ++i) sh->p[i] = params[i];
+  auto work = [sh, out, rows, n, rs, strided, tail0, blocks]() {
+    for (int64_t b; (b = sh->next.fetch_add(1)) < blocks;) {
+      if (b < strided)
+        run_block<M, T>(sh->p, out, n, b / rs * W * rs + b % rs, rs, W);
+      else {
+        int64_t r0 = tail0 + (b - strided) * W;
+        run_block<M, T>(sh->p, out, n, r0, 1, static_cast<int>(std::min<int64_t>(W, rows - r0)));
+      }
+      sh->done.fetch_add(1, std::memory_order_release);
+    }
+  };
+  // helpers take blocks while they last; a helper that starts late finds none (the shared
+  // state outlives this call), so the caller never waits on a task that has not started
+  int64_t helpers = std::min<int64_t>(pool.num_threads(), blocks - 1);
+  for (int64_t t = 0; t < helpers; ++t) pool.Schedule([work]() { work(); });
+  work();
+  while (sh->done.load(std::memory_order_acquire) < blocks) std::this_thread::yield();
+}
+
+template <template <typename, int> class M>
+ffi::Error call(ffi::ThreadPool pool, ffi::RemainingArgs args, ffi::Result<ffi::AnyBuffer> out) {
+  constexpr int P = M<float, 16>::Params;
+  if (args.size() != P) return ffi::Error::InvalidArgument("wrong number of parameters");
+  // the output is (..., n) and every parameter has its leading shape (any rank: under
+  // vmap, JAX adds batch axes to all of them)
+  auto dims = out->dimensions();
+  if (dims.size() < 1 || dims.back() < 1) return ffi::Error::InvalidArgument("output must be (..., samples)");
+  const int64_t n = dims.back();
+  const int64_t rows = static_cast<int64_t>(out->element_count()) / n;
+  const auto type = out->element_type();
+  const void* p[P];
+  for (int i = 0; i < P; ++i) {
+    auto a = args.get<ffi::AnyBuffer>(i);
+    if (!a.has_value()) return ffi::Error::InvalidArgument("parameters must be arrays");
+    if (a->element_type() != type || a->element_count() != static_cast<size_t>(rows))
+      return ffi::Error::InvalidArgument("parameters must have the output's leading shape and dtype");
+    p[i] = a->untyped_data();
+  }
+  if (type == ffi::F32)
+    run_rows<M, float>(pool, reinterpret_cast<const float* const*>(p), out->typed_data<float>(), rows, n);
+  else if (type == ffi::F64)
+    run_rows<M, double>(pool, reinterpret_cast<const double* const*>(p), out->typed_data<double>(), rows, n);
+  else
+    return ffi::Error::InvalidArgument("float32 or float64 only");
+  return ffi::Error::Success();
+}
+
+}  // namespace
+
+#define ACCURACY_HANDLER(NAME, M)                                                           \
+  XLA_FFI_DEFINE_HANDLER_SYMBOL(NAME, call<M>,                                             \
+      ffi::Ffi::Bind().Ctx<ffi::ThreadPool>().RemainingArgs().Ret<ffi::AnyBuffer>())
+
+ACCURACY_HANDLER(accuracy_demoivre, DeMoivre);
+ACCURACY_HANDLER(accuracy_singleton, Singleton);
+ACCURACY_HANDLER(accuracy_chebyshev, Chebyshev);
+ACCURACY_HANDLER(accuracy_reinsch, Reinsch);
+ACCURACY_HANDLER(accuracy_prefix, Prefix);

@@ -1,0 +1,161 @@
+"""The native recurrence kernels (accuracy.native) give the XLA loop's values, bitwise.
+
+The kernels write each step's fused multiply-adds out by hand (recur.cc); these tests
+are what makes that claim true on this machine: every kernel, float32 and float64,
+shapes that fill and do not fill the SIMD lanes and tiles, both channels, subnormal and
+large inputs, under vmap - against the same pipeline with ``ACCURACY_NATIVE=0``.
+"""
+
+import os
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import accuracy
+from accuracy import backends, methods, native
+
+KERNELS = ("demoivre", "singleton", "chebyshev", "reinsch", "demoivre-prefix")
+
+pytestmark = pytest.mark.skipif(native.compiler() is None or native.unsupported_cpu() is not None,
+                                reason=f"no kernels here: {native.unsupported_cpu() or 'no C++ compiler'}")
+
+
+def _scanlines(S, seed, spread=0.3):
+    rng = np.random.default_rng(seed)
+    na = rng.normal(size=(S, 3))
+    nb = na + rng.normal(scale=spread, size=(S, 3))
+    return na, nb, rng.normal(size=(S, 3)), rng.normal(size=(S, 3))
+
+
+def _both(monkeypatch, method, na, nb, light, k, view=None, **kw):
+    """(native, XLA loop) shade_terms of the same inputs."""
+    kw = dict(kw, view=view, shininess=None if view is None else 16.0)
+    monkeypatch.setenv("ACCURACY_NATIVE", "1")
+    a = accuracy.shade_terms(method, na, nb, light, k, **kw)
+    monkeypatch.setenv("ACCURACY_NATIVE", "0")
+    b = accuracy.shade_terms(method, na, nb, light, k, **kw)
+    return a, b
+
+
+def test_the_kernels_build_and_load():
+    assert native.available(), native.describe()
+    d = native.describe()
+    assert d["native"] and d["library"].startswith("recur-") and "-ffp-contract=off" in d["flags"]
+
+
+@pytest.mark.parametrize("method", KERNELS)
+@pytest.mark.parametrize("dtype,S,k", [("float32", 1, 3), ("float32", 15, 16), ("float32", 16, 17),
+                                       ("float32", 33, 64), ("float32", 257, 1024),
+                                       ("float32", 100, 1023), ("float64", 9, 16), ("float64", 70, 300)])
+def test_bitwise_equal_to_the_xla_loop(monkeypatch, method, dtype, S, k):
+    # S around the 16- (float32) and 8-lane (float64) blocks, k + 1 around the 16- and
+    # 8-step tiles; k = 1024 and 1023 take the strided-rows and the aligned-lines paths
+    # (recur.cc, row_step)
+    na, nb, light, view = _scanlines(S, seed=S * 7 + k)
+    a, b = _both(monkeypatch, method, na, nb, light, k, view=view, dtype=dtype)
+    np.testing.assert_array_equal(a.diffuse, b.diffuse)
+    np.testing.assert_array_equal(a.specular, b.specular)
+
+
+@pytest.mark.parametrize("method", KERNELS)
+def test_batches_per_scanline_k_and_fallback(monkeypatch, method):
+    na, nb, light, _ = _scanlines(60, seed=3)
+    shape = (3, 20, 3)
+    k = np.random.default_rng(4).integers(3, 90, size=60)
+    a, b = _both(monkeypatch, method, na.reshape(shape), nb.reshape(shape), light.reshape(shape),
+                 k.reshape(3, 20), dtype="float32", eps=0.05, fallback="phong")
+    np.testing.assert_array_equal(a.diffuse, b.diffuse)
+
+
+@pytest.mark.parametrize("method", KERNELS)
+def test_small_k_within_a_few_ulps(monkeypatch, method):
+    """k = 1, 2: XLA inlines a loop of one step (or none) into its neighbours and picks
+    other fused multiply-adds there; the kernel keeps the same ones at every k."""
+    na, nb, light, _ = _scanlines(40, seed=5)
+    for k in (1, 2):
+        a, b = _both(monkeypatch, method, na, nb, light, k, dtype="float32")
+        np.testing.assert_allclose(a.diffuse, b.diffuse, rtol=0, atol=8 * 2.0 ** -24)
+
+
+def _kernel_inputs(method, wa, wt, phi, dtype):
+    """The kernel's parameters as the method computes them, for a direct call."""
+    c, s, h = np.cos(phi), np.sin(phi), np.sin(phi / 2)
+    f = {"cos_phi": c, "sin_phi": s, "sin_half_phi": h, "wa": wa, "wt": wt}
+    m = methods.resolve(method)
+    return [jnp.asarray(f[name], dtype) for name in m.inputs]
+
+
+def _direct(method, args, steps, native_):
+    m = methods.resolve(method)
+    bk = backends.jax_backend(native=native_)
+    return np.asarray(jax.jit(lambda *a: m.kernel(*a, steps, bk=bk, fmt=None))(*args))
+
+
+@given(st.sampled_from(KERNELS), st.integers(1, 40), st.integers(3, 70),
+       st.floats(1e-6, 3.0), st.integers(0, 2 ** 31 - 1))
+def test_property_kernels_match_on_random_rows(method, rows, steps, max_phi, seed):
+    rng = np.random.default_rng(seed)
+    wa, wt = rng.uniform(-1, 1, (2, rows))
+    phi = rng.uniform(0, max_phi, rows)
+    args = _kernel_inputs(method, wa, wt, phi, jnp.float32)
+    np.testing.assert_array_equal(_direct(method, args, steps, True), _direct(method, args, steps, False))
+
+
+@pytest.mark.parametrize("method", KERNELS)
+def test_subnormal_and_large_values(method):
+    wa = np.array([1e-40, -3e-39, 1e-45, 3e38, -3e38, 0.0, 1.0, -1.0] * 3)
+    wt = np.array([1e-39, 2e-40, -1e-45, 1e38, 3e38, 1e-30, 0.0, 1e-40] * 3)
+    phi = np.linspace(1e-7, 2.5, wa.size)
+    with np.errstate(over="ignore"):
+        args = _kernel_inputs(method, wa, wt, phi, jnp.float32)
+    a, b = _direct(method, args, 40, True), _direct(method, args, 40, False)
+    np.testing.assert_array_equal(a, b)       # equal also where both overflowed to inf
+
+
+def test_float64_under_x64():
+    with jax.enable_x64(True):
+        rng = np.random.default_rng(9)
+        args = _kernel_inputs("demoivre", *rng.uniform(-1, 1, (2, 50)), rng.uniform(0, 0.1, 50), jnp.float64)
+        a, b = _direct("demoivre", args, 200, True), _direct("demoivre", args, 200, False)
+    assert a.dtype == np.float64
+    np.testing.assert_array_equal(a, b)
+
+
+def test_vmap_adds_batch_axes():
+    rng = np.random.default_rng(11)
+    wa, wt, c, s = (jnp.asarray(rng.uniform(-1, 1, (4, 19)), jnp.float32) for _ in range(4))
+    batched = jax.jit(jax.vmap(lambda *p: native.call("demoivre", p, 33)))(wa, wt, c, s)
+    one_by_one = [native.call("demoivre", (wa[i], wt[i], c[i], s[i]), 33) for i in range(4)]
+    assert batched.shape == (4, 19, 34)
+    np.testing.assert_array_equal(np.asarray(batched), np.stack([np.asarray(o) for o in one_by_one]))
+
+
+def test_formats_without_a_kernel_and_bad_calls():
+    x = jnp.ones(5, jnp.bfloat16)
+    assert native.call("demoivre", (x, x, x, x), 8) is None        # the XLA loop runs instead
+    y = jnp.ones(5, jnp.float16)
+    assert native.call("chebyshev", (y, y, y), 8) is None
+    with pytest.raises(ValueError, match="chebyshev: 3 parameters"):
+        native.call("chebyshev", (x, x), 8)
+
+
+def test_environment_switches_them_off(monkeypatch):
+    monkeypatch.setenv("ACCURACY_NATIVE", "0")
+    assert not native.wanted() and native.describe() == {"native": False, "reason": "ACCURACY_NATIVE=0"}
+    assert backends.resolve("jax").native("demoivre", (), 3) is None
+    monkeypatch.setenv("ACCURACY_NATIVE", "1")
+    assert native.wanted()
+
+
+def test_build_is_cached_and_reports_failure(tmp_path):
+    p = native.build(cache=tmp_path)
+    mtime = os.stat(p).st_mtime_ns
+    assert native.build(cache=tmp_path) == p and os.stat(p).st_mtime_ns == mtime
+    assert [q.name for q in tmp_path.iterdir()] == [p.name]       # no temporary left behind
+    with pytest.raises(RuntimeError, match="failed"):
+        native.build(cache=tmp_path / "other", cxx="/bin/false")
+    assert not list((tmp_path / "other").iterdir())
