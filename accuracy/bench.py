@@ -171,28 +171,61 @@ class Interleaved:
         self.cands[name] = (once, [])
 
     def run(self, rounds: int):
+        faults = {name: [] for name in self.cands}
         for _ in range(rounds):
-            for once, times in self.cands.values():
+            for name, (once, times) in self.cands.items():
+                f0 = _minor_faults()
                 t0 = time.perf_counter()
                 once()
                 times.append(time.perf_counter() - t0)
-        return {name: _stats(times) for name, (_, times) in self.cands.items()}
+                faults[name].append(_minor_faults() - f0)
+        return {name: _stats(times, faults[name]) for name, (_, times) in self.cands.items()}
+
+
+def _minor_faults() -> int:
+    """Page faults of this process so far (a fresh output in new pages faults once a page)."""
+    try:
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    except (ImportError, OSError):
+        return 0
 
 
 def back_to_back(once, runs: int) -> dict:
     """``once`` run ``runs`` times in a row (after one untimed run): the hot regime."""
     once()
-    times = []
+    times, faults = [], []
     for _ in range(runs):
+        f0 = _minor_faults()
         t0 = time.perf_counter()
         once()
         times.append(time.perf_counter() - t0)
-    return _stats(times)
+        faults.append(_minor_faults() - f0)
+    return _stats(times, faults)
 
 
-def _stats(times) -> dict:
+FAULTED = 64      # page faults above which a run counts as faulted (16.8 MB is 4100 pages)
+
+
+def _stats(times, faults=None) -> dict:
+    """Median and fastest run; with ``faults``, how many runs faulted and the median of the rest.
+
+    This machine pages out memory that has not been touched for a while (the kernel's
+    DAMON with a pageout scheme was on, /sys/kernel/mm/damon), so now and then a fresh
+    output lands in pages that fault in on first write, one 4 KB page at a time: 4100
+    faults and about 3 ms for 16.8 MB, in any program, the floor's included. The plain
+    median is the figure; the fault-free median says what the program costs without.
+    """
     t = np.asarray(times, np.float64)
-    return {"seconds": float(np.median(t)), "seconds_min": float(t.min()), "runs": int(t.size)}
+    st = {"seconds": float(np.median(t)), "seconds_min": float(t.min()), "runs": int(t.size)}
+    if faults is not None:
+        f = np.asarray(faults, np.float64)
+        clean = t[f <= FAULTED]
+        st["page_faults"] = float(np.median(f))          # a run's minor faults, median
+        st["runs_faulted"] = int((f > FAULTED).sum())
+        st["seconds_fault_free"] = float(np.median(clean)) if clean.size else None
+    return st
 
 
 def _rotating(run, argsets, block=True):
@@ -216,6 +249,27 @@ def _touch(buf):
     buf += 1.0
 
 
+def fresh_floor(shape, dtype: str):
+    """A callable that writes a fresh jitted ``full`` of ``shape`` and ``dtype`` and blocks."""
+    import jax
+    import jax.numpy as jnp
+
+    from . import backends
+    from .dtypes import resolve
+
+    fmt = resolve(dtype)
+    with backends.precision_scope(fmt):
+        fresh = jax.jit(lambda x: jnp.full(shape, x, fmt.np_dtype))
+        vals = [jnp.asarray(v, fmt.np_dtype) for v in (1.0, 2.0, 3.0)]
+    state = {"i": 0}
+
+    def once():
+        state["i"] += 1
+        with backends.precision_scope(fmt):
+            _block(fresh(vals[state["i"] % 3]))
+    return once
+
+
 def floors(shape, dtype: str, cfg: BenchConfig) -> dict:
     """Seconds to write an array of ``shape`` and ``dtype``, in four regimes (see module doc)."""
     import jax
@@ -226,15 +280,11 @@ def floors(shape, dtype: str, cfg: BenchConfig) -> dict:
 
     fmt = resolve(dtype)
     res = {}
+    once_fresh = fresh_floor(shape, dtype)
     with backends.precision_scope(fmt):
-        fresh = jax.jit(lambda x: jnp.full(shape, x, fmt.np_dtype))
         donated = jax.jit(lambda buf, x: jnp.full_like(buf, x), donate_argnums=0)
         vals = [jnp.asarray(v, fmt.np_dtype) for v in (1.0, 2.0, 3.0)]
         state = {"buf": jnp.zeros(shape, fmt.np_dtype), "i": 0}
-
-        def once_fresh():
-            state["i"] += 1
-            _block(fresh(vals[state["i"] % 3]))
 
         def once_warm():
             state["i"] += 1
@@ -278,9 +328,12 @@ def _record(method, backend, dtype, scanlines, k, st, floor, extra=None) -> dict
            "seconds": st["seconds"], "seconds_min": st["seconds_min"], "runs": st["runs"],
            "pixels_per_second": px / st["seconds"]}
     if floor:
+        rec["floor_seconds"] = floor["fresh"]["seconds"]
         rec["floor_ratio"] = st["seconds"] / floor["fresh"]["seconds"]
         rec["floor_ratio_of_minima"] = st["seconds_min"] / floor["fresh"]["seconds_min"]
         rec["floor_ratio_cold"] = st["seconds"] / floor["cold"]["seconds"]
+        a, b = st.get("seconds_fault_free"), floor["fresh"].get("seconds_fault_free")
+        rec["floor_ratio_fault_free"] = a / b if a and b else None
         if "seconds_hot" in (extra or {}) and "hot" in floor:
             rec["floor_ratio_hot"] = extra["seconds_hot"] / floor["hot"]["seconds"]
     else:
@@ -289,21 +342,63 @@ def _record(method, backend, dtype, scanlines, k, st, floor, extra=None) -> dict
     return rec
 
 
+def kernel_program(method: str, k: int, dtype: str, cfg: BenchConfig, scanlines: int):
+    """A recurrence's kernel alone, compiled, on seeded per-scanline fields: (run, argsets).
+
+    The fields are what the pipeline's setup hands the kernel (wa, wt of shape (1, S);
+    cos_phi, sin_phi, sin_half_phi of shape (S,)), from angles phi uniform in (0, pi/k)
+    and weights uniform in (-1, 1): the kernel's work without the setup's acos, sin and
+    cos (the issue's "lax.scan + vmap De Moivre at about 3x the floor" was this).
+    """
+    import jax
+    import jax.numpy as jnp
+
+    from . import backends, methods
+    from .dtypes import resolve
+
+    meth, fmt = methods.resolve(method), resolve(dtype)
+    bk = backends.resolve("jax")
+    rng = np.random.default_rng(cfg.seed + 77)
+    argsets = []
+    with backends.precision_scope(fmt):
+        fn = jax.jit(lambda *a: meth.kernel(*a, k, bk=bk, fmt=fmt))
+        for _ in range(cfg.input_sets):
+            phi = rng.uniform(0, np.pi / k, scanlines)
+            f = {"wa": rng.uniform(-1, 1, (1, scanlines)), "wt": rng.uniform(-1, 1, (1, scanlines)),
+                 "cos_phi": np.cos(phi), "sin_phi": np.sin(phi), "sin_half_phi": np.sin(phi / 2)}
+            argsets.append(tuple(jnp.asarray(f[name], fmt.np_dtype) for name in meth.inputs))
+
+    def run(*a):
+        with backends.precision_scope(fmt):
+            return fn(*a)
+    return run, argsets
+
+
 def time_methods(cfg: BenchConfig, methods_, dtype: str, backend: str, floor, log) -> list:
     from . import shading
+    from .methods import METHODS
 
     sets = _inputs(cfg, cfg.scanlines, cfg.input_sets)
     S, k = cfg.scanlines, cfg.k
     bench = Interleaved()
     ends = {}
+    kernels = [m for m in methods_ if backend == "jax" and METHODS[m].recurrence]
+    if backend == "jax":
+        # the floor again, as one more candidate of the same rounds: every ratio compares
+        # runs that the same traffic went through (the standalone floors are for reference)
+        bench.add("floor", fresh_floor((1, S, k + 1), dtype))
     for m in methods_:
         pipes = [shading.pipeline(m, *s, k, dtype=dtype, backend=backend) for s in sets]
         run = pipes[0][0]
         bench.add(m, _rotating(run, [p[1] for p in pipes], block=backend == "jax"))
         ends[m] = (lambda m=m: [shading.shade(m, *s, k, dtype=dtype, backend=backend) for s in sets[:1]])
+        if m in kernels:
+            bench.add(f"{m}/kernel", _rotating(*kernel_program(m, k, dtype, cfg, S)))
     rounds = cfg.repeats if backend == "jax" else cfg.numpy_repeats
     got = bench.run(rounds)
-    hot = {m: back_to_back(bench.cands[m][0], rounds) for m in methods_} if backend == "jax" else {}
+    hot = {name: back_to_back(bench.cands[name][0], rounds) for name in bench.cands} if backend == "jax" else {}
+    if backend == "jax":
+        floor = dict(floor, fresh=got["floor"], hot=hot["floor"])
     recs = []
     for m in methods_:
         e2e = Interleaved()
@@ -312,8 +407,19 @@ def time_methods(cfg: BenchConfig, methods_, dtype: str, backend: str, floor, lo
         st_e2e = e2e.run(max(1, min(3, rounds)))["shade"]
         floor_b = floor if backend == "jax" else _numpy_floor(floor)
         extra = {"seconds_shade": st_e2e["seconds"], "timed": "shading.pipeline"}
+        extra.update(page_faults=got[m].get("page_faults"), runs_faulted=got[m].get("runs_faulted"),
+                     seconds_fault_free=got[m].get("seconds_fault_free"))
         if m in hot:
-            extra.update(seconds_hot=hot[m]["seconds"], seconds_hot_min=hot[m]["seconds_min"])
+            extra.update(seconds_hot=hot[m]["seconds"], seconds_hot_min=hot[m]["seconds_min"],
+                         page_faults_hot=hot[m].get("page_faults"))
+        if m in kernels:
+            kin, khot = got[f"{m}/kernel"], hot[f"{m}/kernel"]
+            a, b = kin.get("seconds_fault_free"), floor["fresh"].get("seconds_fault_free")
+            extra.update(kernel_seconds=kin["seconds"], kernel_seconds_hot=khot["seconds"],
+                         kernel_floor_ratio=kin["seconds"] / floor["fresh"]["seconds"],
+                         kernel_floor_ratio_hot=khot["seconds"] / floor["hot"]["seconds"],
+                         kernel_floor_ratio_fault_free=a / b if a and b else None,
+                         kernel_runs_faulted=kin.get("runs_faulted"))
         rec = _record(m, backend, dtype, S, k, got[m], floor_b, extra)
         recs.append(rec)
         log(_row(rec))
@@ -447,6 +553,13 @@ def _row(rec) -> str:
     extra = "" if frc is None else f"  cold {frc:6.2f}"
     if frh is not None:
         extra += f"  hot {rec['seconds_hot'] * 1e3:7.2f} ms x {frh:5.2f}"
+    if rec.get("kernel_seconds") is not None:
+        extra += (f"  kernel {rec['kernel_seconds'] * 1e3:.2f} ms x {rec['kernel_floor_ratio']:.2f} "
+                  f"(hot x {rec['kernel_floor_ratio_hot']:.2f})")
+    if rec.get("floor_ratio_fault_free") is not None:
+        extra += f"  fault-free x {rec['floor_ratio_fault_free']:.2f}"
+    if rec.get("runs_faulted") is not None:
+        extra += f"  faulted {rec['runs_faulted']}/{rec['runs']}"
     return (f"  {rec['method']:<16} {rec['backend']:<6} {rec['dtype']:<9} {rec['seconds'] * 1e3:9.2f} ms "
             f"{rec['pixels_per_second'] / 1e6:9.1f} Mpx/s  floor x{frs}{extra}")
 
@@ -476,10 +589,8 @@ def _targets(result: dict) -> list:
     def add(what, target, value, ok):
         rows.append(f"| {what} | {target} | {value} | {ok if isinstance(ok, str) else ('met' if ok else 'not met')} |")
 
-    fl = result["floors"].get("float32", {}).get("fresh")
-
     def mm(r):
-        return f", min/min {r['seconds_min'] / fl['seconds_min']:.2f}" if fl else ""
+        return f", min/min {r['floor_ratio_of_minima']:.2f}" if r.get("floor_ratio_of_minima") else ""
 
     def ratios(r):
         hot = r.get("floor_ratio_hot")
@@ -491,9 +602,15 @@ def _targets(result: dict) -> list:
         if not r:
             return
         inter, hot = ratios(r)
-        add(f"{m}, jax, float32, interleaved", target, inter, r["floor_ratio"] <= limit if limit else "-")
-        if r.get("floor_ratio_hot") is not None:
-            add(f"{m}, jax, float32, back to back", target, hot, r["floor_ratio_hot"] <= limit if limit else "-")
+        ff = lambda v: "" if v is None else f"; fault-free runs {v:.2f} x"  # noqa: E731
+        add(f"{m}, jax, float32: pipeline", target,
+            f"{inter}; back to back {hot}{ff(r.get('floor_ratio_fault_free'))}",
+            r["floor_ratio"] <= limit if limit else "-")
+        if r.get("kernel_floor_ratio") is not None:
+            add(f"{m}, jax, float32: kernel alone", target,
+                f"{r['kernel_floor_ratio']:.2f} x; back to back {r['kernel_floor_ratio_hot']:.2f} x"
+                f"{ff(r.get('kernel_floor_ratio_fault_free'))}",
+                r["kernel_floor_ratio"] <= limit if limit else "-")
 
     kernel_rows("demoivre", "<= 1.5 x floor", 1.5)
     for m, meth in METHODS.items():
@@ -522,6 +639,14 @@ def _targets(result: dict) -> list:
              "| what | target | measured | |", "|---|---|---|---|"] + rows + [""])
 
 
+def _alloc_words(env) -> str:
+    a = env.get("allocator") or {}
+    if a.get("mmap_threshold"):
+        return (f"{a['malloc']}, M_MMAP_THRESHOLD {a['mmap_threshold'] // 2 ** 20} MB, M_TRIM_THRESHOLD "
+                f"{a['trim_threshold'] // 2 ** 20} MB (`bench.steady_allocator`)")
+    return a.get("malloc", "not recorded")
+
+
 def _native_words(env) -> str:
     n = env.get("native") or {}
     if n.get("native"):
@@ -542,7 +667,8 @@ def markdown(result: dict) -> str:
          f"{', '.join(f'{x:.2f}' for x in (env['machine'].get('load_average_end') or []))} "
          "(1, 5, 15 min; above the core count the machine was shared and every time is inflated)",
          "- versions: " + ", ".join(f"{k} {v}" for k, v in env["versions"].items()),
-         f"- commit {env.get('git_commit')}, {env['date']}; XLA_FLAGS='{env.get('xla_flags', '')}'",
+         f"- commit {env.get('git_commit')}, {env['date']}; XLA_FLAGS='{env.get('xla_flags', '')}'; "
+         f"allocator: {_alloc_words(env)}",
          f"- grid: {c['scanlines']} scanlines x {c['k'] + 1} samples; median of {c['repeats']} interleaved "
          f"rounds (jax), {c['numpy_repeats']} (numpy), inputs rotating over {c['input_sets']} sets",
          "- timed: `shading.pipeline` (setup + kernel + fallback, compiled); `shade` adds input checks,",
@@ -558,27 +684,32 @@ def markdown(result: dict) -> str:
         cell = lambda st: "-" if st is None else f"{st['seconds'] * 1e3:.3f} ms ({st['seconds_min'] * 1e3:.3f})"  # noqa: E731
         L.append(f"| {d} | {cell(f['fresh'])} | {cell(f.get('hot'))} | {cell(f['warm'])} | {cell(f['cold'])} | "
                  f"{cell(f['numpy'])} |")
-    L += ["", "`floor_ratio` is seconds over the fresh-buffer floor, both in interleaved rounds (the "
-          "kernels write fresh outputs too); `hot` is a method's runs back to back over the hot floor. "
-          "Numpy-backend ratios are over numpy's fill. Between interleaved runs the other programs' "
-          "outputs push this one's out of the caches, the floor's included, so an interleaved ratio "
-          "below 1 means the kernel wrote its output in a more cache-friendly order than XLA's fill "
-          "(float64's output also passes 32 MB, glibc's largest mmap threshold, so its fresh buffers "
-          "may be new pages each call): compare methods within a dtype and a regime.", ""]
+    L += ["", "These standalone floors are for reference. Each method's `floor_ratio` is over the fresh-"
+          "buffer floor timed again as one more candidate of the method's own interleaved rounds "
+          "(the kernels write fresh outputs too), so that both went through the same traffic; `hot` "
+          "is the method's runs back to back over that floor's runs back to back. Numpy-backend "
+          "ratios are over numpy's fill. Float64's output passes 32 MB, glibc's largest mmap "
+          "threshold, so its fresh buffers are new pages each call, the floor's as the methods'.", ""]
     L += ["## Methods", "",
           "Medians; `min/min` is the fastest run over the fastest floor run, less moved by a shared machine. "
           "Recurrences on the jax backend ran as " + _native_words(env) + ".", "",
-          "| method | backend | dtype | ms | e2e ms | Mpx/s | floor_ratio | cold | min/min | hot ms | hot ratio |",
-          "|---|---|---|---|---|---|---|---|---|---|---|"]
-    floors_ = result["floors"]
+          "`kernel` is a recurrence's kernel alone (`bench.kernel_program`: no setup), interleaved with the rest.",
+          "",
+          "`faulted`: runs (of the interleaved rounds) whose output faulted in (more than "
+          f"{FAULTED} page faults; see `bench._stats`), and the ratio of the fault-free medians.", "",
+          "| method | backend | dtype | ms | e2e ms | Mpx/s | floor_ratio | cold | min/min | hot ms | hot ratio | "
+          "kernel ms | kernel ratio | faulted | fault-free ratio |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["records"]:
         fr = lambda key: "-" if r.get(key) is None else f"{r[key]:.2f}"  # noqa: E731
-        f = floors_.get(r["dtype"], {}).get("fresh" if r["backend"] == "jax" else "numpy")
-        mm = "-" if not f else f"{r['seconds_min'] / f['seconds_min']:.2f}"
-        hot = "-" if r.get("seconds_hot") is None else f"{r['seconds_hot'] * 1e3:.2f}"
+        mm = fr("floor_ratio_of_minima")
+        ms = lambda key: "-" if r.get(key) is None else f"{r[key] * 1e3:.2f}"  # noqa: E731
+        faults = "-" if r.get("runs_faulted") is None else f"{r['runs_faulted']}/{r['runs']}"
         L.append(f"| {r['method']} | {r['backend']} | {r['dtype']} | {r['seconds'] * 1e3:.2f} | "
                  f"{r.get('seconds_shade', float('nan')) * 1e3:.1f} | {r['pixels_per_second'] / 1e6:.1f} | "
-                 f"{fr('floor_ratio')} | {fr('floor_ratio_cold')} | {mm} | {hot} | {fr('floor_ratio_hot')} |")
+                 f"{fr('floor_ratio')} | {fr('floor_ratio_cold')} | {mm} | {ms('seconds_hot')} | "
+                 f"{fr('floor_ratio_hot')} | {ms('kernel_seconds')} | {fr('kernel_floor_ratio')} | {faults} | "
+                 f"{fr('floor_ratio_fault_free')} |")
     L += ["", "## The paper's inner-loop argument, measured", "",
           "| backend | dtype | De Moivre ms | Phong ms | De Moivre / Phong | faster |", "|---|---|---|---|---|---|"]
     for r in result["inner_loop"]:
@@ -608,11 +739,14 @@ def markdown(result: dict) -> str:
 
 # -- the run ------------------------------------------------------------------------------
 
-def run_bench(cfg: BenchConfig, log=print, truth=True, do_scaling=True, do_memory=True) -> dict:
+def run_bench(cfg: BenchConfig, log=print, truth=True, do_scaling=True, do_memory=True,
+              allocator=None) -> dict:
+    """The whole benchmark; ``allocator`` records the malloc regime (``steady_allocator``)."""
     from .methods import METHODS
 
     methods_ = cfg.methods or tuple(METHODS)
     env = environment()
+    env["allocator"] = allocator or {"malloc": "default"}
     log(f"# accuracy bench: {cfg.scanlines} scanlines x {cfg.k + 1} samples on {env['machine']['cpu']} "
         f"({env['machine']['cores']} cores), jax {env['versions']['jax']}")
     shape = (1, cfg.scanlines, cfg.k + 1)
@@ -636,6 +770,42 @@ def run_bench(cfg: BenchConfig, log=print, truth=True, do_scaling=True, do_memor
     if hasattr(os, "getloadavg"):
         env["machine"]["load_average_end"] = list(os.getloadavg())
     return result
+
+
+MMAP_THRESHOLD = 32 * 2 ** 20     # glibc's largest (DEFAULT_MMAP_THRESHOLD_MAX, 64-bit)
+TRIM_THRESHOLD = 2 ** 30
+
+
+def steady_allocator() -> dict:
+    """Fix glibc's malloc so that a fresh output is reused memory, not new pages.
+
+    By default glibc serves a large request from mmap or from its heap depending on what
+    was freed before (its mmap threshold moves), and may give freed memory back to the
+    OS; a fresh 16.8 MB output is then new pages, faulted and zeroed on first write, in
+    some runs and not others. Measured here (pipeline, 4096 x 1025 float32, 60 runs back
+    to back): Phong median 4.65 ms (min 1.32) by default, 1.15 ms with the thresholds
+    fixed; every method showed the same two modes. The bench fixes them for itself (the
+    process running ``accuracy bench``, not the library): M_MMAP_THRESHOLD at 32 MB, its
+    maximum, M_TRIM_THRESHOLD at 1 GB, and one arena (M_ARENA_MAX; XLA's worker threads
+    otherwise grow and shrink arenas of their own, which faulted whole outputs in even
+    with both thresholds fixed: 4100 faults a run, one 4 KB page each). With the three set,
+    the methods' runs measured 0 faults (each record carries its median faults a run).
+    Outputs above 32 MB (float64 at the default size) still come from mmap.
+    """
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name or "libc.so.6")
+        M_TRIM_THRESHOLD, M_MMAP_THRESHOLD, M_ARENA_MAX = -1, -3, -8
+        ok = (bool(libc.mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD))
+              and bool(libc.mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD)) and bool(libc.mallopt(M_ARENA_MAX, 1)))
+    except (OSError, AttributeError):
+        ok = False
+    return {"malloc": "glibc mallopt" if ok else "default (mallopt unavailable)",
+            "mmap_threshold": MMAP_THRESHOLD if ok else None, "trim_threshold": TRIM_THRESHOLD if ok else None,
+            "arena_max": 1 if ok else None}
 
 
 def _config_dict(cfg: BenchConfig) -> dict:
@@ -674,8 +844,9 @@ def main(args) -> int:
                 raise ValueError(f"--{name}: unknown {', '.join(bad)}; valid: {', '.join(valid)}")
             kw[name] = vals
     cfg = BenchConfig(**kw)
+    alloc = {"malloc": "default (--default-malloc)"} if args.default_malloc else steady_allocator()
     result = run_bench(cfg, truth=not args.no_truth, do_scaling=not args.no_scaling,
-                       do_memory=not args.no_memory)
+                       do_memory=not args.no_memory, allocator=alloc)
     if args.json:
         path = Path(args.json)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -693,6 +864,8 @@ def main(args) -> int:
 
 def register(subparsers):
     p = subparsers.add_parser("bench", help="time every method and ground truth against the floor")
+    p.add_argument("--default-malloc", action="store_true",
+                   help="leave glibc's malloc thresholds alone (see bench.steady_allocator)")
     p.add_argument("--quick", action="store_true", help="a small grid, few repeats (a smoke run)")
     p.add_argument("--json", metavar="FILE", help="write the records here (e.g. results/bench.json)")
     p.add_argument("--markdown", metavar="FILE", help="write the tables here (e.g. paper/performance.md)")

@@ -83,15 +83,20 @@ def test_bench_quick_json_writes_well_formed_records(tmp_path, capsys):
         assert (r["dtype"], r["scanlines"], r["k"]) == ("float32", 64, 32)
         assert r["seconds"] > 0 and np.isfinite(r["seconds"])
         assert r["pixels_per_second"] == pytest.approx(64 * 33 / r["seconds"])
-        fl = floor["fresh" if r["backend"] == "jax" else "numpy"]["seconds"]
-        assert r["floor_ratio"] == pytest.approx(r["seconds"] / fl)
-        if r["backend"] == "jax":     # back to back, over the back-to-back floor
-            assert r["floor_ratio_hot"] == pytest.approx(r["seconds_hot"] / floor["hot"]["seconds"])
+        # over the floor timed in the method's own rounds (jax), numpy's fill (numpy)
+        fl = r["floor_seconds"]
+        assert fl > 0 and r["floor_ratio"] == pytest.approx(r["seconds"] / fl)
+        if r["backend"] == "numpy":
+            assert fl == floor["numpy"]["seconds"]
+        else:
+            assert r["floor_ratio_hot"] > 0 and r["page_faults"] >= 0
+        if methods.METHODS[r["method"]].recurrence and r["backend"] == "jax":
+            assert r["kernel_floor_ratio"] == pytest.approx(r["kernel_seconds"] / fl)
     for regime in ("fresh", "hot", "warm", "cold", "numpy"):
         assert floor[regime]["seconds"] > 0
     env = result["environment"]
     assert env["machine"]["cores"] >= 1 and env["versions"]["jax"]
-    assert env["native"] == native.describe()
+    assert env["native"] == native.describe() and env["allocator"]["malloc"]
     assert {r["backend"] for r in result["inner_loop"]} == {"jax", "numpy"}
     for s in result["scaling"].values():
         assert len(s["values"]) == len(s["seconds"]) and np.isfinite(s["exponent"])

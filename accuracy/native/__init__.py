@@ -12,14 +12,19 @@ multiply-adds XLA puts in the pure-XLA loop (LLVM fuses the first product of a s
 difference), written out with ``std::fma`` and compiled with ``-ffp-contract=off``.
 ``tests/test_native.py`` checks every kernel bitwise against the XLA loop, so results
 name the arithmetic ``jax`` either way. Float32 and float64 only; float16 and bfloat16
-(which XLA widens inside its fused kernels) stay on the XLA loop.
+(which XLA widens inside its fused kernels) stay on the XLA loop. ``demoivre-blocked``
+has no kernel: its block product is one large broadcasting fusion whose fused
+multiply-adds XLA chose differently for weights of shape (S,) and (1, S) (written out
+as for (S,), the pipeline's (1, S) case differed by one ulp at n = 17 of k = 17 on two
+scanlines of 16), so no single hand-written form is bitwise its value.
 
 The kernels are built with the machine's C++ compiler (``$CXX``, else ``c++`` or ``g++``)
 against the FFI headers that ship with jaxlib, into ``$ACCURACY_CACHE`` (default
 ``~/.cache/accuracy``), keyed by the source, flags, compiler, jaxlib and CPU. Where
 that fails, a warning says why and the XLA loop runs (same values, slower).
 ``ACCURACY_NATIVE=0`` turns the kernels off; ``describe()`` says what is in use, for
-provenance.
+provenance. They are CPU kernels: with a GPU as JAX's default device the XLA loop runs
+there (experiments/gpu_check.py compares it with the CPU).
 """
 
 from __future__ import annotations
@@ -170,8 +175,9 @@ def describe() -> dict:
 def call(name: str, params, steps: int):
     """The kernel ``name`` on ``params`` (arrays broadcasting to (...,)): (..., steps + 1).
 
-    Returns None where it does not apply (a format other than float32 and float64, or the
-    kernels unavailable); the caller then runs the XLA loop.
+    Returns None where it does not apply (a format other than float32 and float64, JAX's
+    default device not the CPU, or the kernels unavailable); the caller then runs the
+    XLA loop.
     """
     import jax
     import jax.numpy as jnp
@@ -179,7 +185,7 @@ def call(name: str, params, steps: int):
     if len(params) != KERNELS[name]:
         raise ValueError(f"{name}: {KERNELS[name]} parameters, got {len(params)}")
     dtype = jnp.result_type(*params)
-    if dtype not in (jnp.float32, jnp.float64) or not available():
+    if dtype not in (jnp.float32, jnp.float64) or jax.default_backend() != "cpu" or not available():
         return None
     ps = jnp.broadcast_arrays(*[jnp.asarray(p).astype(dtype) for p in params])
     shape = ps[0].shape
