@@ -63,6 +63,15 @@ def test_fit_exponent_recovers_a_power_law():
     fit = bench.fit_exponent(sizes, 3e-6 * sizes ** 1.25)
     assert fit["exponent"] == pytest.approx(1.25)
     assert fit["exponent_upper_half"] == pytest.approx(1.25)
+    assert fit["max_rel_residual"] > 0.05         # not a straight line
+
+
+def test_fit_exponent_recovers_a_line_with_a_fixed_part():
+    # a fixed 0.3 ms (a setup) plus 0.6 us a unit: power-law exponent well below 1
+    sizes = np.array([128, 256, 512, 1024, 2048])
+    fit = bench.fit_exponent(sizes, 3e-4 + 6e-7 * sizes)
+    assert fit["fixed_seconds"] == pytest.approx(3e-4) and fit["seconds_per_unit"] == pytest.approx(6e-7)
+    assert fit["max_rel_residual"] < 1e-9 and fit["exponent"] < 0.9
 
 
 def test_bench_quick_json_writes_well_formed_records(tmp_path, capsys):
