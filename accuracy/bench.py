@@ -396,6 +396,9 @@ def time_methods(cfg: BenchConfig, methods_, dtype: str, backend: str, floor, lo
         ends[m] = (lambda m=m: [shading.shade(m, *s, k, dtype=dtype, backend=backend) for s in sets[:1]])
         if m in kernels:
             bench.add(f"{m}/kernel", _rotating(*kernel_program(m, k, dtype, cfg, S)))
+            if native.wanted() and native.available():      # the same pipeline as XLA loops
+                xla = [shading.pipeline(m, *s, k, dtype=dtype, backend=backend, native=False) for s in sets]
+                bench.add(f"{m}/xla", _rotating(xla[0][0], [p[1] for p in xla]))
     rounds = cfg.repeats if backend == "jax" else cfg.numpy_repeats
     got = bench.run(rounds)
     hot = {name: back_to_back(bench.cands[name][0], rounds) for name in bench.cands} if backend == "jax" else {}
@@ -426,6 +429,10 @@ def time_methods(cfg: BenchConfig, methods_, dtype: str, backend: str, floor, lo
                          kernel_floor_ratio_hot_fault_free=ratio(khot.get("seconds_fault_free"),
                                                                  floor["hot"].get("seconds_fault_free")),
                          kernel_runs_faulted=kin.get("runs_faulted"))
+            if f"{m}/xla" in got:        # the pipeline with the recurrence as an XLA loop
+                xin = got[f"{m}/xla"]
+                extra.update(xla_loop_seconds=xin["seconds"], xla_loop_seconds_fault_free=xin.get("seconds_fault_free"),
+                             native_speedup=ratio(xin.get("seconds_fault_free"), got[m].get("seconds_fault_free")))
         rec = _record(m, backend, dtype, S, k, got[m], floor_b, extra)
         recs.append(rec)
         log(_row(rec))
@@ -576,6 +583,8 @@ def _row(rec) -> str:
     if rec.get("kernel_seconds") is not None:
         extra += (f"  kernel {rec['kernel_seconds'] * 1e3:.2f} ms x {rec['kernel_floor_ratio']:.2f} "
                   f"(hot x {rec['kernel_floor_ratio_hot']:.2f})")
+    if rec.get("native_speedup") is not None:
+        extra += f"  XLA loop {rec['xla_loop_seconds'] * 1e3:.2f} ms (native x {rec['native_speedup']:.1f})"
     if rec.get("floor_ratio_fault_free") is not None:
         extra += f"  fault-free x {rec['floor_ratio_fault_free']:.2f}"
     if rec.get("runs_faulted") is not None:
@@ -730,9 +739,11 @@ def markdown(result: dict) -> str:
           "",
           "`faulted`: runs (of the interleaved rounds) whose output faulted in (more than "
           f"{FAULTED} page faults; see `bench._stats`), and the ratio of the fault-free medians.", "",
+          "`XLA loop ms`: the same pipeline with the recurrence as an XLA loop (`ACCURACY_NATIVE=0`), in "
+          "the same rounds; `speedup` is its fault-free median over the native one's.", "",
           "| method | backend | dtype | ms | e2e ms | Mpx/s | floor_ratio | cold | min/min | hot ms | hot ratio | "
-          "kernel ms | kernel ratio | faulted | fault-free ratio |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+          "kernel ms | kernel ratio | faulted | fault-free ratio | XLA loop ms | speedup |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in result["records"]:
         fr = lambda key: "-" if r.get(key) is None else f"{r[key]:.2f}"  # noqa: E731
         mm = fr("floor_ratio_of_minima")
@@ -742,7 +753,7 @@ def markdown(result: dict) -> str:
                  f"{r.get('seconds_shade', float('nan')) * 1e3:.1f} | {r['pixels_per_second'] / 1e6:.1f} | "
                  f"{fr('floor_ratio')} | {fr('floor_ratio_cold')} | {mm} | {ms('seconds_hot')} | "
                  f"{fr('floor_ratio_hot')} | {ms('kernel_seconds')} | {fr('kernel_floor_ratio')} | {faults} | "
-                 f"{fr('floor_ratio_fault_free')} |")
+                 f"{fr('floor_ratio_fault_free')} | {ms('xla_loop_seconds')} | {fr('native_speedup')} |")
     L += ["", "## The paper's inner-loop argument, measured", "",
           "| backend | dtype | De Moivre ms | Phong ms | De Moivre / Phong | faster |", "|---|---|---|---|---|---|"]
     for r in result["inner_loop"]:

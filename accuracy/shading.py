@@ -20,6 +20,7 @@ scanline.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -174,18 +175,22 @@ def _configure(method, na, nb, light, k, *, dtype, backend, setup, eps, fallback
 
 
 def pipeline(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos", eps=0.0,
-             fallback="constant", view=None, shininess=None, normalize=True):
+             fallback="constant", view=None, shininess=None, normalize=True, native=None):
     """The computation behind ``shade``, compiled, with its arguments prepared: for timing.
 
     Returns ``(run, args)``: ``run(*args)`` gives the raw (channels (C, S, steps+1),
     antipodal flags (S,)) in the backend's arrays - for jax, device arrays that may
     still be computing (``jax.block_until_ready``). What ``shade`` adds around it
     (checking and rounding the inputs, the non-finite check, the copy to the host) is
-    not in ``run``. Arguments as for ``shade``.
+    not in ``run``. Arguments as for ``shade``; ``native`` (jax) True or False runs the
+    recurrences as native kernels or as XLA loops whatever ``ACCURACY_NATIVE`` says (the
+    values are the same; the bench times both).
     """
     cfg, batch, eps, shininess, fmt = _configure(
         method, na, nb, light, k, dtype=dtype, backend=backend, setup=setup, eps=eps,
         fallback=fallback, view=view, shininess=shininess, normalize=normalize)
+    if native is not None:
+        cfg = dataclasses.replace(cfg, native=bool(native) and cfg.backend == "jax")
     arrays = _arguments(cfg, batch, fmt)
     if cfg.backend == "numpy":
         def run(*a):
