@@ -101,7 +101,8 @@ def test_bench_quick_json_writes_well_formed_records(tmp_path, capsys):
             assert r["floor_ratio_hot"] > 0 and r["page_faults"] >= 0
         if methods.METHODS[r["method"]].recurrence and r["backend"] == "jax":
             assert r["kernel_floor_ratio"] == pytest.approx(r["kernel_seconds"] / fl)
-            assert (r.get("xla_loop_seconds", 0) > 0) == native.available()   # timed against XLA's loop
+            has = r["method"] in native.METHODS and native.available()
+            assert (r.get("xla_loop_seconds", 0) > 0) == has       # timed against XLA's loop
     for regime in ("fresh", "hot", "warm", "cold", "numpy"):
         assert floor[regime]["seconds"] > 0
     env = result["environment"]

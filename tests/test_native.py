@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 import accuracy
 from accuracy import backends, methods, native
 
-KERNELS = ("demoivre", "singleton", "chebyshev", "reinsch", "demoivre-prefix")
+KERNELS = tuple(native.METHODS)      # the registered methods with a kernel
 
 pytestmark = pytest.mark.skipif(native.compiler() is None or native.unsupported_cpu() is not None,
                                 reason=f"no kernels here: {native.unsupported_cpu() or 'no C++ compiler'}")
@@ -132,6 +132,11 @@ def test_vmap_adds_batch_axes():
     one_by_one = [native.call("demoivre", (wa[i], wt[i], c[i], s[i]), 33) for i in range(4)]
     assert batched.shape == (4, 19, 34)
     np.testing.assert_array_equal(np.asarray(batched), np.stack([np.asarray(o) for o in one_by_one]))
+
+
+def test_the_methods_with_kernels_are_the_recurrences_but_blocked():
+    assert set(native.METHODS.values()) == set(native.KERNELS)
+    assert set(native.METHODS) == {m for m, v in methods.METHODS.items() if v.recurrence} - {"demoivre-blocked"}
 
 
 def test_formats_without_a_kernel_and_bad_calls():

@@ -44,6 +44,10 @@ SOURCE = Path(__file__).with_name("recur.cc")
 
 # name -> number of parameters (the kernel's own check repeats it)
 KERNELS = {"demoivre": 4, "singleton": 4, "chebyshev": 3, "reinsch": 4, "prefix": 4}
+# registered method -> the kernel it calls (accuracy/methods/*.py)
+METHODS = {"demoivre": "demoivre", "demoivre-prefix": "prefix", "chebyshev": "chebyshev",
+           "reinsch": "reinsch", "singleton": "singleton"}
+DTYPES = ("float32", "float64")
 
 FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=off", "-std=c++17",
          "-shared", "-fPIC")
