@@ -64,8 +64,11 @@ class BenchConfig:
     backends: tuple = ("jax", "numpy")
     dtypes: tuple = ("float32", "float64", "float16", "bfloat16")
     numpy_repeats: int = 3
-    scaling_k: tuple = (128, 256, 512, 1024, 2048)
-    scaling_s: tuple = (512, 1024, 2048, 4096, 8192)
+    # the largest outputs (4096 x 1537, 6144 x 1025 float32: 25 MB) stay below 32 MB, glibc's
+    # largest mmap threshold: past it every fresh output is new pages that fault in (at
+    # k = 2048 or 8192 scanlines the fitted line missed its last point by 60 %)
+    scaling_k: tuple = (128, 256, 512, 1024, 1536)
+    scaling_s: tuple = (512, 1024, 2048, 4096, 6144)
     scaling_methods: tuple = ("demoivre", "phong")
     truth_methods: tuple = ("demoivre", "slerp", "chebyshev")
     truth_scanlines: int = 256
@@ -490,6 +493,7 @@ def scaling(cfg: BenchConfig, log) -> dict:
             secs = [got[v]["seconds_fault_free"] or got[v]["seconds"] for v in values]
             fit = fit_exponent(values, secs)
             out[f"{m}/{axis}"] = {"method": m, "axis": axis, "values": list(values), "seconds": secs,
+                                  "runs_faulted": [got[v]["runs_faulted"] for v in values],
                                   "fixed": {"scanlines": cfg.scanlines} if axis == "k" else {"k": cfg.k},
                                   **fit}
             log(f"  scaling {m} vs {axis}: exponent {fit['exponent']:.3f} "
