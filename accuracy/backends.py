@@ -5,8 +5,11 @@
   + - * / and sqrt is the correctly rounded result, since 24 >= 2p + 2). This is the
   reference arithmetic of the project.
 - ``jax``: the same code traced and compiled by XLA (``jax.jit``): on the CPU it
-  contracts ``a*b + c`` into fused multiply-adds, widens bfloat16 (and float16 without
-  AVX512-FP16) to float32 inside fused kernels, and may flush subnormals to zero
+  contracts ``a*b + c`` into fused multiply-adds in float32 and float64, computes
+  bfloat16 one operation at a time in float32 and rounds each result back (no fused
+  multiply-adds: Gouraud and Phong in bfloat16 equal the numpy backend bitwise, only its
+  transcendental functions differ; tests/test_native.py), computes float16 natively
+  where the CPU has AVX512-FP16 (in float32 elsewhere), and may flush subnormals to zero
   (MATH.md sec. 3). Results name which arithmetic produced them.
 
 A backend is a small namespace: its array module ``xp``, a ``recur`` that runs a

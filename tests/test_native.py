@@ -50,7 +50,8 @@ def test_the_kernels_build_and_load():
 @pytest.mark.parametrize("method", KERNELS)
 @pytest.mark.parametrize("dtype,S,k", [("float32", 1, 3), ("float32", 15, 16), ("float32", 16, 17),
                                        ("float32", 33, 64), ("float32", 257, 1024),
-                                       ("float32", 100, 1023), ("float64", 9, 16), ("float64", 70, 300)])
+                                       ("float32", 100, 1023), ("float64", 9, 16), ("float64", 70, 300),
+                                       ("bfloat16", 16, 17), ("bfloat16", 40, 100)])
 def test_bitwise_equal_to_the_xla_loop(monkeypatch, method, dtype, S, k):
     # S around the 16- (float32) and 8-lane (float64) blocks, k + 1 around the 16- and
     # 8-step tiles; k = 1024 and 1023 take the strided-rows and the aligned-lines paths
@@ -105,13 +106,41 @@ def test_property_kernels_match_on_random_rows(method, rows, steps, max_phi, see
     np.testing.assert_array_equal(_direct(method, args, steps, True), _direct(method, args, steps, False))
 
 
+@given(st.sampled_from(KERNELS), st.integers(1, 40), st.integers(3, 70),
+       st.floats(1e-6, 3.0), st.integers(0, 2 ** 31 - 1))
+def test_property_bfloat16_every_operation_rounded(method, rows, steps, max_phi, seed):
+    """XLA's bfloat16 rounds after every operation; so does the kernel, and so does numpy."""
+    rng = np.random.default_rng(seed)
+    wa, wt = rng.uniform(-1, 1, (2, rows))
+    args = _kernel_inputs(method, wa, wt, rng.uniform(0, max_phi, rows), jnp.bfloat16)
+    got = _direct(method, args, steps, True)
+    np.testing.assert_array_equal(got, _direct(method, args, steps, False))
+    m = methods.resolve(method)
+    with np.errstate(all="ignore"):
+        ref = m.kernel(*[np.asarray(a) for a in args], steps, bk=backends.numpy_backend(), fmt=None)
+    np.testing.assert_array_equal(got, np.asarray(ref))
+
+
+@pytest.mark.parametrize("method", ["gouraud", "phong"])
+def test_xla_bfloat16_is_every_operation_rounded(method):
+    """The kernels' bfloat16 model (BF in recur.cc) for the whole of a pipeline without
+    transcendental functions: jax-jit equals the numpy backend bitwise."""
+    na, nb, light, view = _scanlines(200, seed=12)
+    a = accuracy.shade_terms(method, na, nb, light, 40, dtype="bfloat16", view=view, shininess=8.0)
+    b = accuracy.shade_terms(method, na, nb, light, 40, dtype="bfloat16", view=view, shininess=8.0,
+                             backend="numpy")
+    np.testing.assert_array_equal(a.diffuse, b.diffuse)
+    np.testing.assert_array_equal(a.specular, b.specular)
+
+
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.bfloat16])
 @pytest.mark.parametrize("method", KERNELS)
-def test_subnormal_and_large_values(method):
+def test_subnormal_and_large_values(method, dtype):
     wa = np.array([1e-40, -3e-39, 1e-45, 3e38, -3e38, 0.0, 1.0, -1.0] * 3)
     wt = np.array([1e-39, 2e-40, -1e-45, 1e38, 3e38, 1e-30, 0.0, 1e-40] * 3)
     phi = np.linspace(1e-7, 2.5, wa.size)
     with np.errstate(over="ignore"):
-        args = _kernel_inputs(method, wa, wt, phi, jnp.float32)
+        args = _kernel_inputs(method, wa, wt, phi, dtype)
     a, b = _direct(method, args, 40, True), _direct(method, args, 40, False)
     np.testing.assert_array_equal(a, b)       # equal also where both overflowed to inf
 
@@ -140,10 +169,10 @@ def test_the_methods_with_kernels_are_the_recurrences_but_blocked():
 
 
 def test_formats_without_a_kernel_and_bad_calls():
-    x = jnp.ones(5, jnp.bfloat16)
-    assert native.call("demoivre", (x, x, x, x), 8) is None        # the XLA loop runs instead
+    # float16: XLA computes it natively here (AVX512-FP16), in an arithmetic not written out
     y = jnp.ones(5, jnp.float16)
-    assert native.call("chebyshev", (y, y, y), 8) is None
+    assert native.call("chebyshev", (y, y, y), 8) is None           # the XLA loop runs instead
+    x = jnp.ones(5, jnp.bfloat16)
     with pytest.raises(ValueError, match="chebyshev: 3 parameters"):
         native.call("chebyshev", (x, x), 8)
 

@@ -11,8 +11,11 @@ The arithmetic is not changed: each step is the method's own expression with the
 multiply-adds XLA puts in the pure-XLA loop (LLVM fuses the first product of a sum or
 difference), written out with ``std::fma`` and compiled with ``-ffp-contract=off``.
 ``tests/test_native.py`` checks every kernel bitwise against the XLA loop, so results
-name the arithmetic ``jax`` either way. Float32 and float64 only; float16 and bfloat16
-(which XLA widens inside its fused kernels) stay on the XLA loop. ``demoivre-blocked``
+name the arithmetic ``jax`` either way. Float32, float64 and bfloat16: XLA computes
+bfloat16 on the CPU one operation at a time in float32, rounding every result back (no
+fused multiply-adds), and the kernels do the same - which is also the numpy backend's
+arithmetic, bitwise (tested). Float16, which this CPU computes natively (AVX512-FP16),
+stays on the XLA loop. ``demoivre-blocked``
 has no kernel: its block product is one large broadcasting fusion whose fused
 multiply-adds XLA chose differently for weights of shape (S,) and (1, S) (written out
 as for (S,), the pipeline's (1, S) case differed by one ulp at n = 17 of k = 17 on two
@@ -47,7 +50,7 @@ KERNELS = {"demoivre": 4, "singleton": 4, "chebyshev": 3, "reinsch": 4, "prefix"
 # registered method -> the kernel it calls (accuracy/methods/*.py)
 METHODS = {"demoivre": "demoivre", "demoivre-prefix": "prefix", "chebyshev": "chebyshev",
            "reinsch": "reinsch", "singleton": "singleton"}
-DTYPES = ("float32", "float64")
+DTYPES = ("float32", "float64", "bfloat16")
 
 FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=off", "-std=c++17",
          "-shared", "-fPIC")
@@ -189,7 +192,7 @@ def call(name: str, params, steps: int):
     if len(params) != KERNELS[name]:
         raise ValueError(f"{name}: {KERNELS[name]} parameters, got {len(params)}")
     dtype = jnp.result_type(*params)
-    if dtype not in (jnp.float32, jnp.float64) or jax.default_backend() != "cpu" or not available():
+    if dtype.name not in DTYPES or jax.default_backend() != "cpu" or not available():
         return None
     ps = jnp.broadcast_arrays(*[jnp.asarray(p).astype(dtype) for p in params])
     shape = ps[0].shape

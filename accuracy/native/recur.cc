@@ -40,14 +40,53 @@ namespace {
 
 template <typename T> inline T fma_(T a, T b, T c) { return std::fma(a, b, c); }
 
+// bfloat16 as XLA computes it on the CPU: each operation in float32, its result rounded to
+// bfloat16 (the optimized HLO converts after every multiply, add and subtract, and fuses
+// no multiply-add); so a "fused" a b + c is two roundings here. Rounding is to nearest
+// even on the bits; the float32 operations themselves flush subnormals as the calling
+// thread's mode says, as XLA's do. tests/test_native.py checks it bitwise.
+struct BF {
+  float v;
+  BF() = default;
+  constexpr BF(float x) : v(x) {}
+  static float round(float x) {
+    uint32_t u;
+    std::memcpy(&u, &x, 4);
+    uint32_t r = (u + 0x7FFFu + ((u >> 16) & 1u)) & 0xFFFF0000u;
+    r = (x != x) ? (u | 0x00400000u) & 0xFFFF0000u : r;      // NaN stays NaN
+    float y;
+    std::memcpy(&y, &r, 4);
+    return y;
+  }
+};
+inline BF operator*(BF a, BF b) { return BF(BF::round(a.v * b.v)); }
+inline BF operator+(BF a, BF b) { return BF(BF::round(a.v + b.v)); }
+inline BF operator-(BF a, BF b) { return BF(BF::round(a.v - b.v)); }
+inline BF operator-(BF a) { return BF(-a.v); }
+inline BF fma_(BF a, BF b, BF c) { return BF(BF::round(BF::round(a.v * b.v) + c.v)); }
+
+// how a compute type is stored in the arrays XLA passes: itself, or bfloat16's 16 bits
+template <typename T> struct Storage {
+  using type = T;
+  static T load(T x) { return x; }
+  static T store(T x) { return x; }
+};
+template <> struct Storage<BF> {
+  using type = uint16_t;
+  static BF load(uint16_t x) { uint32_t u = uint32_t{x} << 16; float f; std::memcpy(&f, &u, 4); return BF(f); }
+  static uint16_t store(BF x) { uint32_t u; std::memcpy(&u, &x.v, 4); return static_cast<uint16_t>(u >> 16); }
+};
+template <typename T> using S = typename Storage<T>::type;
+template <typename T> inline T ld(const S<T>* p, int64_t i) { return Storage<T>::load(p[i]); }
+
 // -- the methods (the Python step functions in accuracy/methods/, term for term) --------
 
 // demoivre.py: zr, zi = zr c - zi s, zr s + zi c;  I = wa zr + wt zi
 template <typename T, int L> struct DeMoivre {
   static constexpr int Params = 4, Heads = 1;
   T zr[L], zi[L], c[L], s[L], wa[L], wt[L];
-  void load(int l, const T* const* p, int64_t i) {
-    wa[l] = p[0][i]; wt[l] = p[1][i]; c[l] = p[2][i]; s[l] = p[3][i]; zr[l] = 1; zi[l] = 0;
+  void load(int l, const S<T>* const* p, int64_t i) {
+    wa[l] = ld<T>(p[0], i); wt[l] = ld<T>(p[1], i); c[l] = ld<T>(p[2], i); s[l] = ld<T>(p[3], i); zr[l] = 1; zi[l] = 0;
   }
   void step(T* y) {
     for (int l = 0; l < L; ++l) {
@@ -63,8 +102,8 @@ template <typename T, int L> struct DeMoivre {
 template <typename T, int L> struct Singleton {
   static constexpr int Params = 4, Heads = 1;
   T zc[L], zs[L], a[L], b[L], wa[L], wt[L];
-  void load(int l, const T* const* p, int64_t i) {
-    wa[l] = p[0][i]; wt[l] = p[1][i]; a[l] = p[2][i]; b[l] = p[3][i]; zc[l] = 1; zs[l] = 0;
+  void load(int l, const S<T>* const* p, int64_t i) {
+    wa[l] = ld<T>(p[0], i); wt[l] = ld<T>(p[1], i); a[l] = ld<T>(p[2], i); b[l] = ld<T>(p[3], i); zc[l] = 1; zs[l] = 0;
   }
   void step(T* y) {
     for (int l = 0; l < L; ++l) {
@@ -80,7 +119,7 @@ template <typename T, int L> struct Singleton {
 template <typename T, int L> struct Chebyshev {
   static constexpr int Params = 3, Heads = 2;   // I(0), I(1), 2 cos(phi)
   T prev[L], cur[L], two_c[L];
-  void load(int l, const T* const* p, int64_t i) { prev[l] = p[0][i]; cur[l] = p[1][i]; two_c[l] = p[2][i]; }
+  void load(int l, const S<T>* const* p, int64_t i) { prev[l] = ld<T>(p[0], i); cur[l] = ld<T>(p[1], i); two_c[l] = ld<T>(p[2], i); }
   void step(T* y) {
     for (int l = 0; l < L; ++l) {
       T nxt = fma_(two_c[l], cur[l], -prev[l]);
@@ -93,7 +132,7 @@ template <typename T, int L> struct Chebyshev {
 template <typename T, int L> struct Reinsch {
   static constexpr int Params = 4, Heads = 2;   // I(0), I(1), d(1), lambda
   T d[L], cur[L], lam[L];
-  void load(int l, const T* const* p, int64_t i) { cur[l] = p[1][i]; d[l] = p[2][i]; lam[l] = p[3][i]; }
+  void load(int l, const S<T>* const* p, int64_t i) { cur[l] = ld<T>(p[1], i); d[l] = ld<T>(p[2], i); lam[l] = ld<T>(p[3], i); }
   void step(T* y) {
     for (int l = 0; l < L; ++l) {
       T dn = fma_(lam[l], cur[l], d[l]);
@@ -116,7 +155,7 @@ template <typename T, int L> struct Prefix {
   T* sub_im = nullptr;
   static std::vector<T>& buffer() { static thread_local std::vector<T> b; return b; }
 
-  void load(int l, const T* const* p, int64_t i) { wa[l] = p[0][i]; wt[l] = p[1][i]; c[l] = p[2][i]; s[l] = p[3][i]; }
+  void load(int l, const S<T>* const* p, int64_t i) { wa[l] = ld<T>(p[0], i); wt[l] = ld<T>(p[1], i); c[l] = ld<T>(p[2], i); s[l] = ld<T>(p[3], i); }
 
   // a b, the first factor's product fused (prefix._cmul: ar br - ai bi, ar bi + ai br)
   __attribute__((always_inline)) static void cmul(const T* ar, const T* ai, const T* br, const T* bi,
@@ -251,10 +290,11 @@ template <class X> struct has_prepare<X, std::void_t<decltype(std::declval<X&>()
 // Lane l of a block is row r0 + l rs (idle lanes, past ``lanes``, repeat row r0 unstored).
 
 template <template <typename, int> class M, typename T>
-void run_block(const T* const* p, T* out, int64_t n, int64_t r0, int64_t rs, int lanes) {
+void run_block(const S<T>* const* p, S<T>* out, int64_t n, int64_t r0, int64_t rs, int lanes) {
   constexpr int L = 64 / sizeof(T), W = G * L;
+  constexpr bool lines_ok = std::is_same<T, float>::value;   // LineRows writes float32 rows
   M<T, W> m;
-  T* row[W];
+  S<T>* row[W];
   for (int l = 0; l < W; ++l) {
     int64_t r = r0 + (l < lanes ? l : 0) * rs;
     m.load(l, p, r);
@@ -268,7 +308,7 @@ void run_block(const T* const* p, T* out, int64_t n, int64_t r0, int64_t rs, int
   int vec_groups = 0;                       // groups written by LineRows, the rest scalar
 #if defined(__AVX512F__)
   LineRows lines[G];
-  if constexpr (sizeof(T) == 4) {
+  if constexpr (lines_ok) {
     vec_groups = lanes / L;
     for (int g = 0; g < vec_groups; ++g) lines[g].init(row + g * L, heads);
   }
@@ -277,7 +317,7 @@ void run_block(const T* const* p, T* out, int64_t n, int64_t r0, int64_t rs, int
   for (; n0 + L <= n; n0 += L) {            // whole tiles
     for (int j = 0; j < L; ++j) m.step(tile.v[j]);
 #if defined(__AVX512F__)
-    if constexpr (sizeof(T) == 4) {
+    if constexpr (lines_ok) {
       for (int g = 0; g < vec_groups; ++g) {
         const float* steps[16];
         for (int j = 0; j < 16; ++j) steps[j] = tile.v[j] + 16 * g;
@@ -286,10 +326,10 @@ void run_block(const T* const* p, T* out, int64_t n, int64_t r0, int64_t rs, int
     }
 #endif
     for (int l = vec_groups * L; l < lanes; ++l)
-      for (int j = 0; j < L; ++j) row[l][n0 + j] = tile.v[j][l];
+      for (int j = 0; j < L; ++j) row[l][n0 + j] = Storage<T>::store(tile.v[j][l]);
   }
 #if defined(__AVX512F__)
-  if constexpr (sizeof(T) == 4) {
+  if constexpr (lines_ok) {
     if (n0 > heads)
       for (int g = 0; g < vec_groups; ++g) lines[g].flush(n0 - L);
   }
@@ -297,7 +337,7 @@ void run_block(const T* const* p, T* out, int64_t n, int64_t r0, int64_t rs, int
   const int rest = static_cast<int>(n - n0);   // a last, partial tile
   for (int j = 0; j < rest; ++j) m.step(tile.v[j]);
   for (int l = 0; l < lanes; ++l)
-    for (int j = 0; j < rest; ++j) row[l][n0 + j] = tile.v[j][l];
+    for (int j = 0; j < rest; ++j) row[l][n0 + j] = Storage<T>::store(tile.v[j][l]);
 }
 
 // -- rows split over the thread pool -------------------------------------------------------
@@ -322,17 +362,17 @@ inline int64_t row_step(int64_t rows, int64_t bytes_per_row, int lanes) {
 }
 
 template <template <typename, int> class M, typename T>
-void run_rows(ffi::ThreadPool& pool, const T* const* params, T* out, int64_t rows, int64_t n) {
+void run_rows(ffi::ThreadPool& pool, const S<T>* const* params, S<T>* out, int64_t rows, int64_t n) {
   constexpr int W = G * 64 / sizeof(T);
   constexpr int P = M<T, W>::Params;
   // blocks: groups of W rows rs apart, in super-blocks of W rs rows; the rows past the
   // last super-block in contiguous blocks, the last one partial
-  const int64_t rs = row_step(rows, n * static_cast<int64_t>(sizeof(T)), W);
+  const int64_t rs = row_step(rows, n * static_cast<int64_t>(sizeof(S<T>)), W);
   const int64_t strided = rows / (W * rs) * rs;          // blocks in super-blocks
   const int64_t tail0 = strided * W;                    // first row past them
   const int64_t blocks = strided + (rows - tail0 + W - 1) / W;
   struct Shared {
-    const T* p[P];
+    const S<T>* p[P];
     std::atomic<int64_t> next{0}, done{0};
   };
   auto sh = std::make_shared<Shared>();
@@ -379,8 +419,11 @@ ffi::Error call(ffi::ThreadPool pool, ffi::RemainingArgs args, ffi::Result<ffi::
     run_rows<M, float>(pool, reinterpret_cast<const float* const*>(p), out->typed_data<float>(), rows, n);
   else if (type == ffi::F64)
     run_rows<M, double>(pool, reinterpret_cast<const double* const*>(p), out->typed_data<double>(), rows, n);
+  else if (type == ffi::BF16)
+    run_rows<M, BF>(pool, reinterpret_cast<const uint16_t* const*>(p),
+                    reinterpret_cast<uint16_t*>(out->untyped_data()), rows, n);
   else
-    return ffi::Error::InvalidArgument("float32 or float64 only");
+    return ffi::Error::InvalidArgument("float32, float64 or bfloat16 only");
   return ffi::Error::Success();
 }
 
