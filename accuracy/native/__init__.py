@@ -15,7 +15,9 @@ name the arithmetic ``jax`` either way. Float32, float64 and bfloat16: XLA compu
 bfloat16 on the CPU one operation at a time in float32, rounding every result back (no
 fused multiply-adds), and the kernels do the same - which is also the numpy backend's
 arithmetic, bitwise (tested). Float16, which this CPU computes natively (AVX512-FP16),
-stays on the XLA loop. ``demoivre-blocked``
+stays on the XLA loop: written out as native float16 operations with float32's fused
+multiply-adds, a direct probe on weights of shape (S,) matched XLA, but the pipeline's
+De Moivre differed by one ulp at its last sample (k = 17, 6 of 16 scanlines). ``demoivre-blocked``
 has no kernel: its block product is one large broadcasting fusion whose fused
 multiply-adds XLA chose differently for weights of shape (S,) and (1, S) (written out
 as for (S,), the pipeline's (1, S) case differed by one ulp at n = 17 of k = 17 on two
