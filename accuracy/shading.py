@@ -228,7 +228,7 @@ def shade_terms(method, na, nb, light, k, *, dtype="float32", backend="jax", set
                          f"(in {fmt.name}): slerp is undefined")
     if np.ndim(batch.k):
         out = np.where(np.arange(batch.steps + 1) <= batch.k[:, None], out, 0).astype(out.dtype)
-    bad = ~np.isfinite(out.astype(np.float64)).all(axis=-1)
+    bad = ~np.isfinite(out).all(axis=-1)      # isfinite on the format itself (ml_dtypes has it)
     if bad.any():
         c, i = (int(v[0]) for v in np.nonzero(bad))
         term = "specular" if c else "diffuse"
