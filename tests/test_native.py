@@ -83,9 +83,11 @@ def test_small_k_within_a_few_ulps(monkeypatch, method):
 
 
 def _kernel_inputs(method, wa, wt, phi, dtype):
-    """The kernel's parameters as the method computes them, for a direct call."""
+    """The kernel's parameters as the method computes them, for a direct call: in the
+    pipeline's shapes (weights (C, S) with C = 1 channel, angles (S,))."""
     c, s, h = np.cos(phi), np.sin(phi), np.sin(phi / 2)
-    f = {"cos_phi": c, "sin_phi": s, "sin_half_phi": h, "wa": wa, "wt": wt}
+    f = {"cos_phi": c, "sin_phi": s, "sin_half_phi": h, "wa": np.reshape(wa, (1, -1)),
+         "wt": np.reshape(wt, (1, -1))}
     m = methods.resolve(method)
     return [jnp.asarray(f[name], dtype) for name in m.inputs]
 
@@ -163,9 +165,28 @@ def test_vmap_adds_batch_axes():
     np.testing.assert_array_equal(np.asarray(batched), np.stack([np.asarray(o) for o in one_by_one]))
 
 
-def test_the_methods_with_kernels_are_the_recurrences_but_blocked():
+def test_the_methods_with_kernels_are_the_recurrences():
     assert set(native.METHODS.values()) == set(native.KERNELS)
-    assert set(native.METHODS) == {m for m, v in methods.METHODS.items() if v.recurrence} - {"demoivre-blocked"}
+    assert set(native.METHODS) == {m for m, v in methods.METHODS.items() if v.recurrence}
+
+
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.bfloat16])
+@pytest.mark.parametrize("steps", [5, 16, 17, 40, 1024])
+def test_blocked_with_one_dimensional_weights(dtype, steps):
+    """The pipeline hands demoivre-blocked weights of shape (C, S), where the kernel is
+    the XLA program bitwise (the tests above). With weights of shape (S,), XLA fuses the
+    other product of Im(W_m P_j) in the block product (and, for k < 16, others), so its
+    values there differ from its own (1, S) values by an ulp; the kernel's do not depend
+    on the shape, and stay within two ulps of the weights' scale of XLA's."""
+    rng = np.random.default_rng(steps)
+    wa, wt = rng.uniform(-1, 1, (2, 64))
+    args = _kernel_inputs("demoivre-blocked", wa, wt, rng.uniform(0, 0.3, 64), dtype)
+    flat = [a[0] if a.ndim == 2 else a for a in args]
+    native_2d, native_1d = (_direct("demoivre-blocked", a, steps, True) for a in (args, flat))
+    np.testing.assert_array_equal(native_1d, native_2d[0])
+    xla_1d = _direct("demoivre-blocked", flat, steps, False).astype(np.float64)
+    ulp = float(jnp.finfo(dtype).eps) * (np.abs(wa) + np.abs(wt))[:, None]
+    assert np.all(np.abs(native_1d.astype(np.float64) - xla_1d) <= 2 * ulp)
 
 
 def test_formats_without_a_kernel_and_bad_calls():

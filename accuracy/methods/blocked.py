@@ -11,6 +11,9 @@ Its rounding differs from ``demoivre``'s: both recurrences drift with |Z| = 1 + 
 (|W_m| = |P_B|^m), so the error still grows like k u, plus one product's rounding.
 Sources: Hast, Barrera & Bengtsson, WSCG 2003 (the recurrence); the blocking is the
 usual two-level form of a linear recurrence (Blelloch, CMU-CS-90-190, sec. 1.4).
+
+On the jax backend (CPU) it runs as the native kernel ``blocked`` (accuracy/native/
+recur.cc), the same products with XLA's fused multiply-adds for weights of shape (C, S).
 """
 
 from __future__ import annotations
@@ -29,6 +32,9 @@ def block_size(n: int) -> int:
 
 
 def demoivre_blocked(wa, wt, cos_phi, sin_phi, steps, *, bk, fmt):
+    out = bk.native("blocked", (wa, wt, cos_phi, sin_phi), steps)
+    if out is not None:     # the same formula in one native kernel (accuracy.native)
+        return out
     xp = bk.xp
     n = steps + 1
     B = block_size(n)

@@ -1,4 +1,4 @@
-"""Native CPU kernels for the sequential recurrences, compiled on first use.
+"""Native CPU kernels for the recurrences, compiled on first use.
 
 XLA on the CPU runs a loop of k steps as k small kernel launches, about 5-9 us a step
 (PERF-NOTES.md): for 4096 scanlines x 1025 samples, 9-13 ms against a floor of 0.5 ms
@@ -17,11 +17,16 @@ fused multiply-adds), and the kernels do the same - which is also the numpy back
 arithmetic, bitwise (tested). Float16, which this CPU computes natively (AVX512-FP16),
 stays on the XLA loop: written out as native float16 operations with float32's fused
 multiply-adds, a direct probe on weights of shape (S,) matched XLA, but the pipeline's
-De Moivre differed by one ulp at its last sample (k = 17, 6 of 16 scanlines). ``demoivre-blocked``
-has no kernel: its block product is one large broadcasting fusion whose fused
-multiply-adds XLA chose differently for weights of shape (S,) and (1, S) (written out
-as for (S,), the pipeline's (1, S) case differed by one ulp at n = 17 of k = 17 on two
-scanlines of 16), so no single hand-written form is bitwise its value.
+De Moivre differed by one ulp at its last sample (k = 17, 6 of 16 scanlines).
+
+``demoivre-blocked`` is not a loop of k steps but two short recurrences (the powers
+Z^1..Z^16 and the anchors Z^(16m)) and one large broadcasting product; its kernel runs
+the recurrences in the lanes of 16 rows and then writes each row as one contiguous
+stream, 16 samples a vector. XLA's fused multiply-adds in that product depend on the
+weights' shape: for (C, S), the pipeline's, it fuses the second product of Im(W P) =
+Re(W) Im(P) + Im(W) Re(P), and the kernel does the same (bitwise, every k and C tested);
+for weights of shape (S,) it fuses the first, so a direct call with 1-D weights agrees
+within an ulp, not bitwise (the kernel's values do not depend on the shape).
 
 The kernels are built with the machine's C++ compiler (``$CXX``, else ``c++`` or ``g++``)
 against the FFI headers that ship with jaxlib, into ``$ACCURACY_CACHE`` (default
@@ -48,10 +53,11 @@ from pathlib import Path
 SOURCE = Path(__file__).with_name("recur.cc")
 
 # name -> number of parameters (the kernel's own check repeats it)
-KERNELS = {"demoivre": 4, "singleton": 4, "chebyshev": 3, "reinsch": 4, "prefix": 4}
+KERNELS = {"demoivre": 4, "singleton": 4, "chebyshev": 3, "reinsch": 4, "prefix": 4, "blocked": 4}
 # registered method -> the kernel it calls (accuracy/methods/*.py)
 METHODS = {"demoivre": "demoivre", "demoivre-prefix": "prefix", "chebyshev": "chebyshev",
-           "reinsch": "reinsch", "singleton": "singleton"}
+           "reinsch": "reinsch", "singleton": "singleton",
+           "demoivre-blocked": "blocked"}
 DTYPES = ("float32", "float64", "bfloat16")
 
 FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=off", "-std=c++17",

@@ -1,4 +1,4 @@
-// Native CPU kernels for the sequential recurrences, called from XLA through its FFI.
+// Native CPU kernels for the recurrences, called from XLA through its FFI.
 //
 // Why: XLA on the CPU runs a loop of k steps as k small kernel launches (about 5-9 us a
 // step, PERF-NOTES.md), several times the cost of writing the output. Here one call runs
@@ -16,8 +16,10 @@
 // Each method is a struct of per-lane state with load (one lane's parameters) and step
 // (one step on all lanes, writing that step's sample); the first Heads samples are the
 // first Heads parameters.
+// demoivre-blocked, two short recurrences and a product, has its own (Blocked, below).
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -361,6 +363,28 @@ inline int64_t row_step(int64_t rows, int64_t bytes_per_row, int lanes) {
   return best;
 }
 
+// Blocks of W rows over the pool: block(b) for b < blocks, each exactly once; the caller
+// takes blocks too and returns when all are done. Helpers take blocks while they last; a
+// helper that starts late finds none (the shared state outlives this call), so the
+// caller never waits on a task that has not started.
+template <typename Block>
+void run_blocks(ffi::ThreadPool& pool, int64_t blocks, Block block) {
+  struct Shared {
+    std::atomic<int64_t> next{0}, done{0};
+  };
+  auto sh = std::make_shared<Shared>();
+  auto work = [sh, blocks, block]() {
+    for (int64_t b; (b = sh->next.fetch_add(1)) < blocks;) {
+      block(b);
+      sh->done.fetch_add(1, std::memory_order_release);
+    }
+  };
+  int64_t helpers = std::min<int64_t>(pool.num_threads(), blocks - 1);
+  for (int64_t t = 0; t < helpers; ++t) pool.Schedule([work]() { work(); });
+  work();
+  while (sh->done.load(std::memory_order_acquire) < blocks) std::this_thread::yield();
+}
+
 template <template <typename, int> class M, typename T>
 void run_rows(ffi::ThreadPool& pool, const S<T>* const* params, S<T>* out, int64_t rows, int64_t n) {
   constexpr int W = G * 64 / sizeof(T);
@@ -371,34 +395,114 @@ void run_rows(ffi::ThreadPool& pool, const S<T>* const* params, S<T>* out, int64
   const int64_t strided = rows / (W * rs) * rs;          // blocks in super-blocks
   const int64_t tail0 = strided * W;                    // first row past them
   const int64_t blocks = strided + (rows - tail0 + W - 1) / W;
-  struct Shared {
-    const S<T>* p[P];
-    std::atomic<int64_t> next{0}, done{0};
-  };
-  auto sh = std::make_shared<Shared>();
-  for (int i = 0; i < P; ++i) sh->p[i] = params[i];
-  auto work = [sh, out, rows, n, rs, strided, tail0, blocks]() {
-    for (int64_t b; (b = sh->next.fetch_add(1)) < blocks;) {
-      if (b < strided)
-        run_block<M, T>(sh->p, out, n, b / rs * W * rs + b % rs, rs, W);
-      else {
-        int64_t r0 = tail0 + (b - strided) * W;
-        run_block<M, T>(sh->p, out, n, r0, 1, static_cast<int>(std::min<int64_t>(W, rows - r0)));
-      }
-      sh->done.fetch_add(1, std::memory_order_release);
+  std::array<const S<T>*, P> p;
+  for (int i = 0; i < P; ++i) p[i] = params[i];
+  run_blocks(pool, blocks, [p, out, rows, n, rs, strided, tail0](int64_t b) {
+    if (b < strided)
+      run_block<M, T>(p.data(), out, n, b / rs * W * rs + b % rs, rs, W);
+    else {
+      int64_t r0 = tail0 + (b - strided) * W;
+      run_block<M, T>(p.data(), out, n, r0, 1, static_cast<int>(std::min<int64_t>(W, rows - r0)));
     }
-  };
-  // helpers take blocks while they last; a helper that starts late finds none (the shared
-  // state outlives this call), so the caller never waits on a task that has not started
-  int64_t helpers = std::min<int64_t>(pool.num_threads(), blocks - 1);
-  for (int64_t t = 0; t < helpers; ++t) pool.Schedule([work]() { work(); });
-  work();
-  while (sh->done.load(std::memory_order_acquire) < blocks) std::this_thread::yield();
+  });
 }
 
-template <template <typename, int> class M>
+// -- demoivre-blocked: two short recurrences, then one product a pixel ------------------
+
+// blocked.py: P_j = Z^j (j <= B) by P_j = P_(j-1) Z, W_m = Z^(mB) by W_m = W_(m-1) P_B;
+// Z_(mB+j) = W_m P_j and I = wa Re(Z_(mB+j)) + wt Im(Z_(mB+j)), term for term, with the
+// first product of each sum fused except in Im(W_m P_j) = Re W Im P + Im W Re P, where
+// XLA fuses the second for weights of shape (C, S), the pipeline's (for weights of
+// shape (S,) it fuses the first; accuracy/native/__init__.py). The recurrences run in the lanes of L rows at once;
+// the products then go row by row, B samples a vector, so each row is written as one
+// contiguous stream (no transposes, no cache-set conflicts between rows).
+struct Blocked {
+  static constexpr int Params = 4;
+  static constexpr int B = 16;        // blocked.BLOCK
+
+  template <typename T>
+  static void run_block(const S<T>* const* p, S<T>* out, int64_t n, int64_t r0, int lanes) {
+    constexpr int L = 64 / sizeof(T);
+    const int b = static_cast<int>(std::min<int64_t>(n, B));   // blocked.block_size
+    const int64_t m_all = (n + b - 1) / b;
+    static thread_local std::vector<T> buf;
+    buf.resize(static_cast<size_t>(2 * (B + 1 + m_all) * L));
+    T* pr = buf.data();                 // P_j, j = 0..b: pr[j L + l]
+    T* pi = pr + (B + 1) * L;
+    T* ar = pi + (B + 1) * L;           // W_m, m < m_all
+    T* ai = ar + m_all * L;
+    alignas(64) T c[L], s[L], wa[L], wt[L];
+    for (int l = 0; l < L; ++l) {
+      int64_t r = r0 + (l < lanes ? l : 0);
+      wa[l] = ld<T>(p[0], r); wt[l] = ld<T>(p[1], r); c[l] = ld<T>(p[2], r); s[l] = ld<T>(p[3], r);
+      pr[l] = 1; pi[l] = 0; ar[l] = 1; ai[l] = 0;
+    }
+    for (int j = 1; j <= b; ++j)        // power: zr c - zi s, zr s + zi c
+      for (int l = 0; l < L; ++l) {
+        T zr = pr[(j - 1) * L + l], zi = pi[(j - 1) * L + l];
+        pr[j * L + l] = fma_(zr, c[l], -(zi * s[l]));
+        pi[j * L + l] = fma_(zr, s[l], zi * c[l]);
+      }
+    const T* br = pr + b * L;
+    const T* bi = pi + b * L;
+    for (int64_t m = 1; m < m_all; ++m) // anchor: wr br - wi bi, wr bi + wi br
+      for (int l = 0; l < L; ++l) {
+        T wr = ar[(m - 1) * L + l], wi = ai[(m - 1) * L + l];
+        ar[m * L + l] = fma_(wr, br[l], -(wi * bi[l]));
+        ai[m * L + l] = fma_(wr, bi[l], wi * br[l]);
+      }
+    for (int l = 0; l < lanes; ++l) {
+      alignas(64) T qr[B], qi[B];
+      for (int j = 0; j < b; ++j) { qr[j] = pr[j * L + l]; qi[j] = pi[j * L + l]; }
+      const T u = wa[l], v = wt[l];
+      S<T>* y = out + (r0 + l) * n;
+      int64_t m = 0;
+      if (b == B) {
+        for (; (m + 1) * B <= n; ++m) {  // whole blocks: B samples, one vector (float32)
+          const T x = ar[m * L + l], w = ai[m * L + l];
+          S<T>* ym = y + m * B;
+          for (int j = 0; j < B; ++j) {
+            T zr = fma_(x, qr[j], -(w * qi[j]));
+            T zi = fma_(w, qr[j], x * qi[j]);
+            ym[j] = Storage<T>::store(fma_(u, zr, v * zi));
+          }
+        }
+      }
+      for (; m < m_all; ++m) {          // the last, partial block
+        const T x = ar[m * L + l], w = ai[m * L + l];
+        for (int j = 0; j < b && m * b + j < n; ++j) {
+          T zr = fma_(x, qr[j], -(w * qi[j]));
+          T zi = fma_(w, qr[j], x * qi[j]);
+          y[m * b + j] = Storage<T>::store(fma_(u, zr, v * zi));
+        }
+      }
+    }
+  }
+
+  template <typename T>
+  static void run(ffi::ThreadPool& pool, const S<T>* const* params, S<T>* out, int64_t rows, int64_t n) {
+    constexpr int L = 64 / sizeof(T);
+    std::array<const S<T>*, Params> p;
+    for (int i = 0; i < Params; ++i) p[i] = params[i];
+    run_blocks(pool, (rows + L - 1) / L, [p, out, rows, n](int64_t blk) {
+      const int64_t r0 = blk * L;
+      run_block<T>(p.data(), out, n, r0, static_cast<int>(std::min<int64_t>(L, rows - r0)));
+    });
+  }
+};
+
+// the step-by-step methods, as kernels
+template <template <typename, int> class M> struct Recurrence {
+  static constexpr int Params = M<float, 16>::Params;
+  template <typename T>
+  static void run(ffi::ThreadPool& pool, const S<T>* const* params, S<T>* out, int64_t rows, int64_t n) {
+    run_rows<M, T>(pool, params, out, rows, n);
+  }
+};
+
+template <class K>
 ffi::Error call(ffi::ThreadPool pool, ffi::RemainingArgs args, ffi::Result<ffi::AnyBuffer> out) {
-  constexpr int P = M<float, 16>::Params;
+  constexpr int P = K::Params;
   if (args.size() != P) return ffi::Error::InvalidArgument("wrong number of parameters");
   // the output is (..., n) and every parameter has its leading shape (any rank: under
   // vmap, JAX adds batch axes to all of them)
@@ -416,11 +520,11 @@ ffi::Error call(ffi::ThreadPool pool, ffi::RemainingArgs args, ffi::Result<ffi::
     p[i] = a->untyped_data();
   }
   if (type == ffi::F32)
-    run_rows<M, float>(pool, reinterpret_cast<const float* const*>(p), out->typed_data<float>(), rows, n);
+    K::template run<float>(pool, reinterpret_cast<const float* const*>(p), out->typed_data<float>(), rows, n);
   else if (type == ffi::F64)
-    run_rows<M, double>(pool, reinterpret_cast<const double* const*>(p), out->typed_data<double>(), rows, n);
+    K::template run<double>(pool, reinterpret_cast<const double* const*>(p), out->typed_data<double>(), rows, n);
   else if (type == ffi::BF16)
-    run_rows<M, BF>(pool, reinterpret_cast<const uint16_t* const*>(p),
+    K::template run<BF>(pool, reinterpret_cast<const uint16_t* const*>(p),
                     reinterpret_cast<uint16_t*>(out->untyped_data()), rows, n);
   else
     return ffi::Error::InvalidArgument("float32, float64 or bfloat16 only");
@@ -429,12 +533,13 @@ ffi::Error call(ffi::ThreadPool pool, ffi::RemainingArgs args, ffi::Result<ffi::
 
 }  // namespace
 
-#define ACCURACY_HANDLER(NAME, M)                                                           \
-  XLA_FFI_DEFINE_HANDLER_SYMBOL(NAME, call<M>,                                             \
+#define ACCURACY_HANDLER(NAME, K)                                                           \
+  XLA_FFI_DEFINE_HANDLER_SYMBOL(NAME, call<K>,                                             \
       ffi::Ffi::Bind().Ctx<ffi::ThreadPool>().RemainingArgs().Ret<ffi::AnyBuffer>())
 
-ACCURACY_HANDLER(accuracy_demoivre, DeMoivre);
-ACCURACY_HANDLER(accuracy_singleton, Singleton);
-ACCURACY_HANDLER(accuracy_chebyshev, Chebyshev);
-ACCURACY_HANDLER(accuracy_reinsch, Reinsch);
-ACCURACY_HANDLER(accuracy_prefix, Prefix);
+ACCURACY_HANDLER(accuracy_demoivre, Recurrence<DeMoivre>);
+ACCURACY_HANDLER(accuracy_singleton, Recurrence<Singleton>);
+ACCURACY_HANDLER(accuracy_chebyshev, Recurrence<Chebyshev>);
+ACCURACY_HANDLER(accuracy_reinsch, Recurrence<Reinsch>);
+ACCURACY_HANDLER(accuracy_prefix, Recurrence<Prefix>);
+ACCURACY_HANDLER(accuracy_blocked, Blocked);
