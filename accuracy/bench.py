@@ -488,7 +488,9 @@ def scaling(cfg: BenchConfig, log) -> dict:
                 sets = _inputs(cfg, S, 2)
                 pipes = [shading.pipeline(m, *s, k, dtype="float32") for s in sets]
                 bench.add(v, _rotating(pipes[0][0], [p[1] for p in pipes]))
-            got = bench.run(cfg.repeats)
+            # twice the rounds: the largest outputs (25 MB) fault in on about half the runs
+            # (see _stats), and a line through five medians is judged on each of them
+            got = bench.run(2 * cfg.repeats)
             # fault-free medians where there are some (see _stats), else all runs
             secs = [got[v]["seconds_fault_free"] or got[v]["seconds"] for v in values]
             fit = fit_exponent(values, secs)
