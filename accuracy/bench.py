@@ -399,7 +399,7 @@ def time_methods(cfg: BenchConfig, methods_, dtype: str, backend: str, floor, lo
         ends[m] = (lambda m=m: [shading.shade(m, *s, k, dtype=dtype, backend=backend) for s in sets[:1]])
         if m in kernels:
             bench.add(f"{m}/kernel", _rotating(*kernel_program(m, k, dtype, cfg, S)))
-            if m in native.METHODS and dtype in native.DTYPES and native.wanted() and native.available():
+            if m in native.METHODS and native.wanted() and dtype in native.dtypes():
                 # the same pipeline with the recurrence as an XLA loop
                 xla = [shading.pipeline(m, *s, k, dtype=dtype, backend=backend, native=False) for s in sets]
                 bench.add(f"{m}/xla", _rotating(xla[0][0], [p[1] for p in xla]))

@@ -1,9 +1,10 @@
 """The native recurrence kernels (accuracy.native) give the XLA loop's values, bitwise.
 
 The kernels write each step's fused multiply-adds out by hand (recur.cc); these tests
-are what makes that claim true on this machine: every kernel, float32 and float64,
-shapes that fill and do not fill the SIMD lanes and tiles, both channels, subnormal and
-large inputs, under vmap - against the same pipeline with ``ACCURACY_NATIVE=0``.
+are what makes that claim true on this machine: every kernel, float32, float64,
+bfloat16 and (with AVX512-FP16) float16, shapes that fill and do not fill the SIMD lanes
+and tiles, both channels, subnormal and large inputs, under vmap - against the same
+pipeline with ``ACCURACY_NATIVE=0``.
 """
 
 import os
@@ -19,6 +20,8 @@ import accuracy
 from accuracy import backends, methods, native
 
 KERNELS = tuple(native.METHODS)      # the registered methods with a kernel
+HAS_F16 = "float16" in native.dtypes()
+NATIVE_FLOATS = (jnp.float32,) + ((jnp.float16,) if HAS_F16 else ())
 
 pytestmark = pytest.mark.skipif(native.compiler() is None or native.unsupported_cpu() is not None,
                                 reason=f"no kernels here: {native.unsupported_cpu() or 'no C++ compiler'}")
@@ -51,6 +54,7 @@ def test_the_kernels_build_and_load():
 @pytest.mark.parametrize("dtype,S,k", [("float32", 1, 3), ("float32", 15, 16), ("float32", 16, 17),
                                        ("float32", 33, 64), ("float32", 257, 1024),
                                        ("float32", 100, 1023), ("float64", 9, 16), ("float64", 70, 300),
+                                       ("float16", 1, 3), ("float16", 16, 17), ("float16", 31, 33), ("float16", 32, 64), ("float16", 100, 1024),
                                        ("bfloat16", 16, 17), ("bfloat16", 40, 100)])
 def test_bitwise_equal_to_the_xla_loop(monkeypatch, method, dtype, S, k):
     # S around the 16- (float32) and 8-lane (float64) blocks, k + 1 around the 16- and
@@ -72,14 +76,19 @@ def test_batches_per_scanline_k_and_fallback(monkeypatch, method):
     np.testing.assert_array_equal(a.diffuse, b.diffuse)
 
 
+@pytest.mark.parametrize("dtype", ["float32", "float16"])
 @pytest.mark.parametrize("method", KERNELS)
-def test_small_k_within_a_few_ulps(monkeypatch, method):
+def test_small_k_within_a_few_ulps(monkeypatch, method, dtype):
     """k = 1, 2: XLA inlines a loop of one step (or none) into its neighbours and picks
     other fused multiply-adds there; the kernel keeps the same ones at every k."""
+    if dtype == "float16" and not HAS_F16:
+        pytest.skip("no float16 kernels on this CPU")
     na, nb, light, _ = _scanlines(40, seed=5)
+    u = float(np.finfo(dtype).eps) / 2
     for k in (1, 2):
-        a, b = _both(monkeypatch, method, na, nb, light, k, dtype="float32")
-        np.testing.assert_allclose(a.diffuse, b.diffuse, rtol=0, atol=8 * 2.0 ** -24)
+        a, b = _both(monkeypatch, method, na, nb, light, k, dtype=dtype)
+        np.testing.assert_allclose(a.diffuse.astype(np.float64), b.diffuse.astype(np.float64),
+                                   rtol=0, atol=8 * u)
 
 
 def _kernel_inputs(method, wa, wt, phi, dtype):
@@ -98,13 +107,13 @@ def _direct(method, args, steps, native_):
     return np.asarray(jax.jit(lambda *a: m.kernel(*a, steps, bk=bk, fmt=None))(*args))
 
 
-@given(st.sampled_from(KERNELS), st.integers(1, 40), st.integers(3, 70),
-       st.floats(1e-6, 3.0), st.integers(0, 2 ** 31 - 1))
-def test_property_kernels_match_on_random_rows(method, rows, steps, max_phi, seed):
+@given(st.sampled_from(KERNELS), st.sampled_from(NATIVE_FLOATS), st.integers(1, 40),
+       st.integers(3, 70), st.floats(1e-6, 3.0), st.integers(0, 2 ** 31 - 1))
+def test_property_kernels_match_on_random_rows(method, dtype, rows, steps, max_phi, seed):
     rng = np.random.default_rng(seed)
     wa, wt = rng.uniform(-1, 1, (2, rows))
     phi = rng.uniform(0, max_phi, rows)
-    args = _kernel_inputs(method, wa, wt, phi, jnp.float32)
+    args = _kernel_inputs(method, wa, wt, phi, dtype)
     np.testing.assert_array_equal(_direct(method, args, steps, True), _direct(method, args, steps, False))
 
 
@@ -135,11 +144,12 @@ def test_xla_bfloat16_is_every_operation_rounded(method):
     np.testing.assert_array_equal(a.specular, b.specular)
 
 
-@pytest.mark.parametrize("dtype", [jnp.float32, jnp.bfloat16])
+@pytest.mark.parametrize("dtype", [jnp.float32, jnp.bfloat16] + ([jnp.float16] if HAS_F16 else []))
 @pytest.mark.parametrize("method", KERNELS)
 def test_subnormal_and_large_values(method, dtype):
-    wa = np.array([1e-40, -3e-39, 1e-45, 3e38, -3e38, 0.0, 1.0, -1.0] * 3)
-    wt = np.array([1e-39, 2e-40, -1e-45, 1e38, 3e38, 1e-30, 0.0, 1e-40] * 3)
+    # float32's subnormals and overflow, then float16's (below 6.1e-5; max 65504)
+    wa = np.array([1e-40, -3e-39, 1e-45, 3e38, -3e38, 0.0, 1.0, -1.0, 3e-5, -6e-8, 6e4] * 3)
+    wt = np.array([1e-39, 2e-40, -1e-45, 1e38, 3e38, 1e-30, 0.0, 1e-40, 1e-6, 4e-5, 6.5e4] * 3)
     phi = np.linspace(1e-7, 2.5, wa.size)
     with np.errstate(over="ignore"):
         args = _kernel_inputs(method, wa, wt, phi, dtype)
@@ -189,10 +199,20 @@ def test_blocked_with_one_dimensional_weights(dtype, steps):
     assert np.all(np.abs(native_1d.astype(np.float64) - xla_1d) <= 2 * ulp)
 
 
-def test_formats_without_a_kernel_and_bad_calls():
-    # float16: XLA computes it natively here (AVX512-FP16), in an arithmetic not written out
+def test_float16_only_where_the_cpu_computes_it():
+    """XLA computes float16 natively on a CPU with AVX512-FP16 (single-rounding float16
+    fused multiply-adds), and the kernels are built for it there; elsewhere XLA's float16
+    is not that arithmetic, so the XLA loop runs."""
+    has = "avx512_fp16" in native._cpu_signature().split()
+    assert HAS_F16 == has
     y = jnp.ones(5, jnp.float16)
-    assert native.call("chebyshev", (y, y, y), 8) is None           # the XLA loop runs instead
+    got = native.call("chebyshev", (y, y, y), 8)
+    assert (got is None) != has
+    if has:
+        assert got.dtype == jnp.float16 and got.shape == (5, 9)
+
+
+def test_bad_calls():
     x = jnp.ones(5, jnp.bfloat16)
     with pytest.raises(ValueError, match="chebyshev: 3 parameters"):
         native.call("chebyshev", (x, x), 8)

@@ -11,13 +11,15 @@ The arithmetic is not changed: each step is the method's own expression with the
 multiply-adds XLA puts in the pure-XLA loop (LLVM fuses the first product of a sum or
 difference), written out with ``std::fma`` and compiled with ``-ffp-contract=off``.
 ``tests/test_native.py`` checks every kernel bitwise against the XLA loop, so results
-name the arithmetic ``jax`` either way. Float32, float64 and bfloat16: XLA computes
+name the arithmetic ``jax`` either way. Float32 and float64 as above. XLA computes
 bfloat16 on the CPU one operation at a time in float32, rounding every result back (no
 fused multiply-adds), and the kernels do the same - which is also the numpy backend's
-arithmetic, bitwise (tested). Float16, which this CPU computes natively (AVX512-FP16),
-stays on the XLA loop: written out as native float16 operations with float32's fused
-multiply-adds, a direct probe on weights of shape (S,) matched XLA, but the pipeline's
-De Moivre differed by one ulp at its last sample (k = 17, 6 of 16 scanlines).
+arithmetic, bitwise (tested). Float16 XLA computes natively where the CPU has
+AVX512-FP16, every operation rounded to float16 and its fused multiply-adds single-rounding
+float16 ones; the kernels are built for float16 only there (``dtypes()``), with
+``__builtin_fmaf16`` (vfmadd...ph). (An earlier try that fused in float32 and rounded to
+float16 - two roundings - differed from XLA by an ulp at the pipeline's last sample.)
+Elsewhere XLA's float16 is another arithmetic and the XLA loop runs.
 
 ``demoivre-blocked`` is not a loop of k steps but two short recurrences (the powers
 Z^1..Z^16 and the anchors Z^(16m)) and one large broadcasting product; its kernel runs
@@ -58,7 +60,7 @@ KERNELS = {"demoivre": 4, "singleton": 4, "chebyshev": 3, "reinsch": 4, "prefix"
 METHODS = {"demoivre": "demoivre", "demoivre-prefix": "prefix", "chebyshev": "chebyshev",
            "reinsch": "reinsch", "singleton": "singleton",
            "demoivre-blocked": "blocked"}
-DTYPES = ("float32", "float64", "bfloat16")
+DTYPES = ("float32", "float64", "bfloat16")     # and float16 where the CPU has it (dtypes())
 
 FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=off", "-std=c++17",
          "-shared", "-fPIC")
@@ -175,6 +177,15 @@ def available() -> bool:
     return _load()[0] is not None
 
 
+def dtypes() -> tuple:
+    """The formats with kernels here: DTYPES, and float16 where the kernels were built with
+    AVX512-FP16 (this CPU computes float16 natively, and so does XLA); () without kernels."""
+    lib = _load()[0]
+    if lib is None:
+        return ()
+    return DTYPES + (("float16",) if lib[0].accuracy_has_float16() else ())
+
+
 def describe() -> dict:
     """What a computation on the jax backend uses for the recurrences, for provenance."""
     if not wanted():
@@ -184,15 +195,14 @@ def describe() -> dict:
         return {"native": False, "reason": reason}
     cxx = compiler()
     return {"native": True, "library": lib[1].name, "compiler": _compiler_version(cxx) if cxx else None,
-            "flags": " ".join(FLAGS)}
+            "flags": " ".join(FLAGS), "dtypes": list(dtypes())}
 
 
 def call(name: str, params, steps: int):
     """The kernel ``name`` on ``params`` (arrays broadcasting to (...,)): (..., steps + 1).
 
-    Returns None where it does not apply (a format other than float32 and float64, JAX's
-    default device not the CPU, or the kernels unavailable); the caller then runs the
-    XLA loop.
+    Returns None where it does not apply (a format not in ``dtypes()``, JAX's default
+    device not the CPU, or the kernels unavailable); the caller then runs the XLA loop.
     """
     import jax
     import jax.numpy as jnp
@@ -200,7 +210,7 @@ def call(name: str, params, steps: int):
     if len(params) != KERNELS[name]:
         raise ValueError(f"{name}: {KERNELS[name]} parameters, got {len(params)}")
     dtype = jnp.result_type(*params)
-    if dtype.name not in DTYPES or jax.default_backend() != "cpu" or not available():
+    if jax.default_backend() != "cpu" or dtype.name not in dtypes():
         return None
     ps = jnp.broadcast_arrays(*[jnp.asarray(p).astype(dtype) for p in params])
     shape = ps[0].shape

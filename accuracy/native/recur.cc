@@ -2,9 +2,10 @@
 //
 // Why: XLA on the CPU runs a loop of k steps as k small kernel launches (about 5-9 us a
 // step, PERF-NOTES.md), several times the cost of writing the output. Here one call runs
-// the whole recurrence: 16 scanlines (float32; 8 for float64) in the lanes of a SIMD
-// register, the steps in order, tiles of 16 steps transposed in registers and stored as
-// whole cache lines of the samples-contiguous (rows, k+1) output, the blocks of rows
+// the whole recurrence: 16 scanlines (float32; 8 for float64, 32 for the 16-bit formats)
+// in the lanes of a SIMD register, the steps in order, tiles of 16 steps transposed in registers and stored as
+// whole cache lines of the samples-contiguous (rows, k+1) output (float32; the other
+// formats store a sample at a time), the blocks of rows
 // split over XLA's intra-op thread pool.
 //
 // Rounding: every step is the method's own expression, with the fused multiply-adds that
@@ -41,6 +42,15 @@ namespace ffi = xla::ffi;
 namespace {
 
 template <typename T> inline T fma_(T a, T b, T c) { return std::fma(a, b, c); }
+
+#if defined(__AVX512FP16__)
+// float16 as XLA computes it on a CPU with AVX512-FP16: natively, each operation rounded to
+// float16 and the fused multiply-adds single-rounding float16 ones (vfmadd...ph)
+#define ACCURACY_F16 1
+inline _Float16 fma_(_Float16 a, _Float16 b, _Float16 c) { return __builtin_fmaf16(a, b, c); }
+#else
+#define ACCURACY_F16 0
+#endif
 
 // bfloat16 as XLA computes it on the CPU: each operation in float32, its result rounded to
 // bfloat16 (the optimized HLO converts after every multiply, add and subtract, and fuses
@@ -523,11 +533,16 @@ ffi::Error call(ffi::ThreadPool pool, ffi::RemainingArgs args, ffi::Result<ffi::
     K::template run<float>(pool, reinterpret_cast<const float* const*>(p), out->typed_data<float>(), rows, n);
   else if (type == ffi::F64)
     K::template run<double>(pool, reinterpret_cast<const double* const*>(p), out->typed_data<double>(), rows, n);
+#if ACCURACY_F16
+  else if (type == ffi::F16)
+    K::template run<_Float16>(pool, reinterpret_cast<const _Float16* const*>(p),
+                              reinterpret_cast<_Float16*>(out->untyped_data()), rows, n);
+#endif
   else if (type == ffi::BF16)
     K::template run<BF>(pool, reinterpret_cast<const uint16_t* const*>(p),
                     reinterpret_cast<uint16_t*>(out->untyped_data()), rows, n);
   else
-    return ffi::Error::InvalidArgument("float32, float64 or bfloat16 only");
+    return ffi::Error::InvalidArgument("float32, float64, bfloat16 or (with AVX512-FP16) float16 only");
   return ffi::Error::Success();
 }
 
@@ -543,3 +558,6 @@ ACCURACY_HANDLER(accuracy_chebyshev, Recurrence<Chebyshev>);
 ACCURACY_HANDLER(accuracy_reinsch, Recurrence<Reinsch>);
 ACCURACY_HANDLER(accuracy_prefix, Recurrence<Prefix>);
 ACCURACY_HANDLER(accuracy_blocked, Blocked);
+
+// whether the float16 kernels were built (the CPU computes float16 natively)
+extern "C" int accuracy_has_float16() { return ACCURACY_F16; }
