@@ -75,13 +75,14 @@ class BenchConfig:
     truth_plain_scanlines: int = 8
     truth_k: int = 1024
     truth_digits: int = 50
+    truth_repeats: int = 5
     cold_bytes: int = COLD_BYTES
     seed: int = 0
 
 
 QUICK = dict(scanlines=256, k=128, repeats=3, input_sets=2, numpy_repeats=1,
              scaling_k=(32, 64, 128), scaling_s=(64, 128, 256), truth_scanlines=8,
-             truth_plain_scanlines=1, truth_k=64, cold_bytes=32 * 2 ** 20)
+             truth_plain_scanlines=1, truth_k=64, truth_repeats=1, cold_bytes=32 * 2 ** 20)
 
 
 # -- the machine --------------------------------------------------------------------------
@@ -506,28 +507,45 @@ def scaling(cfg: BenchConfig, log) -> dict:
 # -- ground truth -------------------------------------------------------------------------
 
 def time_truth(cfg: BenchConfig, log) -> list:
+    """Ground truth's throughput: each method, fast path and plain mpmath, timed
+    ``truth_repeats`` times in interleaved rounds; the records carry the medians.
+
+    One thread of Python: pixels per CPU second is the rate of one core. It is not free
+    of the machine's other load, since a virtual core whose physical core is busy with
+    another thread runs slower per CPU second (seen here: 0.77 M against 1.1-1.5 M px per
+    CPU second in other runs), hence the medians and the per-run rates beside them.
+    """
     import mpmath
 
     from . import truth
 
     prec = mpmath.libmp.dps_to_prec(cfg.truth_digits)
-    recs = []
-    for m in cfg.truth_methods:
-        for fast, S in ((True, cfg.truth_scanlines), (False, cfg.truth_plain_scanlines)):
-            (na, nb, light), = _inputs(cfg, S, 1)
+    cases = [(m, fast, S) for m in cfg.truth_methods
+             for fast, S in ((True, cfg.truth_scanlines), (False, cfg.truth_plain_scanlines))]
+    inputs_ = {S: _inputs(cfg, S, 1)[0] for _, _, S in cases}
+    runs = {c: [] for c in cases}
+    for _ in range(max(1, cfg.truth_repeats)):
+        for c in cases:
+            m, fast, S = c
+            na, nb, light = inputs_[S]
             t0, c0 = time.perf_counter(), time.process_time()
             truth.shade(m, na, nb, light, cfg.truth_k, prec=prec, fast=fast)
-            dt, cpu = time.perf_counter() - t0, time.process_time() - c0
-            px = _pixels(S, cfg.truth_k)
-            # one thread of Python: px per CPU second is the rate of a core of its own,
-            # whatever else shares the machine (wall-clock px/s is beside it)
-            rec = {"method": m, "fast": fast, "digits": cfg.truth_digits, "prec_bits": prec,
-                   "scanlines": S, "k": cfg.truth_k, "seconds": dt, "cpu_seconds": cpu,
-                   "pixels_per_second": px / dt, "pixels_per_cpu_second": px / cpu, "processes": 1}
-            recs.append(rec)
-            log(f"  truth {m:<10} {'fast ' if fast else 'plain'} {cfg.truth_digits} digits: "
-                f"{rec['pixels_per_second']:>12,.0f} px/s wall, {rec['pixels_per_cpu_second']:>12,.0f} "
-                "px per CPU second (one core)")
+            runs[c].append((time.perf_counter() - t0, time.process_time() - c0))
+    recs = []
+    for c in cases:
+        m, fast, S = c
+        px = _pixels(S, cfg.truth_k)
+        wall, cpu = (np.array(v) for v in zip(*runs[c]))
+        rec = {"method": m, "fast": fast, "digits": cfg.truth_digits, "prec_bits": prec,
+               "scanlines": S, "k": cfg.truth_k, "runs": len(wall),
+               "seconds": float(np.median(wall)), "cpu_seconds": float(np.median(cpu)),
+               "pixels_per_second": float(px / np.median(wall)),
+               "pixels_per_cpu_second": float(px / np.median(cpu)),
+               "pixels_per_cpu_second_runs": [float(px / t) for t in cpu], "processes": 1}
+        recs.append(rec)
+        log(f"  truth {m:<10} {'fast ' if fast else 'plain'} {cfg.truth_digits} digits: "
+            f"{rec['pixels_per_second']:>12,.0f} px/s wall, {rec['pixels_per_cpu_second']:>12,.0f} "
+            f"px per CPU second (one core; median of {len(wall)})")
     return recs
 
 
@@ -659,8 +677,10 @@ def _targets(result: dict) -> list:
     for t in result.get("truth", []):
         if t["fast"]:
             rate = t.get("pixels_per_cpu_second", t["pixels_per_second"])
+            per = t.get("pixels_per_cpu_second_runs") or [rate]
             add(f"truth {t['method']}, {t['digits']} digits", ">= 1,000,000 px/s a core",
-                f"{rate:,.0f} px per CPU second ({t['pixels_per_second']:,.0f} px/s wall)", rate >= 1e6)
+                f"{rate:,.0f} px per CPU second, median of {len(per)} (runs {min(per):,.0f} - {max(per):,.0f}; "
+                f"{t['pixels_per_second']:,.0f} px/s wall)", rate >= 1e6)
     for s in result.get("scaling", {}).values():
         if "max_rel_residual" in s:    # linear: a + b size within 15 % at every size, b > 0
             add(f"{s['method']} cost vs {s['axis']}", "linear",
@@ -783,12 +803,16 @@ def markdown(result: dict) -> str:
             line += "- | - | - |"
         L.append(line)
     L += ["", "## Ground truth, one core", "",
-          "| method | path | digits | scanlines x k | px/s (wall) | px per CPU second |", "|---|---|---|---|---|---|"]
+          "Medians of the runs (`bench.time_truth`); the slowest and fastest run's px per CPU second beside.", "",
+          "| method | path | digits | scanlines x k | runs | px/s (wall) | px per CPU second | range |",
+          "|---|---|---|---|---|---|---|---|"]
     for r in result["truth"]:
         cpu = r.get("pixels_per_cpu_second")
+        per = r.get("pixels_per_cpu_second_runs") or []
+        span = f"{min(per):,.0f} - {max(per):,.0f}" if per else "-"
         L.append(f"| {r['method']} | {'fast (truth_fast)' if r['fast'] else 'plain mpmath'} | {r['digits']} | "
-                 f"{r['scanlines']} x {r['k']} | {r['pixels_per_second']:,.0f} | "
-                 f"{'-' if cpu is None else f'{cpu:,.0f}'} |")
+                 f"{r['scanlines']} x {r['k']} | {r.get('runs', 1)} | {r['pixels_per_second']:,.0f} | "
+                 f"{'-' if cpu is None else f'{cpu:,.0f}'} | {span} |")
     if result.get("memory"):
         L += ["", "## Memory of a streamed sweep (each size in a fresh process)", "",
               "| method | scanlines | chunk | k | peak RSS | whole output if held |", "|---|---|---|---|---|---|"]

@@ -112,7 +112,10 @@ def test_bench_quick_json_writes_well_formed_records(tmp_path, capsys):
     for s in result["scaling"].values():
         assert len(s["values"]) == len(s["seconds"]) and np.isfinite(s["exponent"])
     assert {r["fast"] for r in result["truth"]} == {True, False}
-    assert all(r["pixels_per_second"] > 0 for r in result["truth"])
+    for r in result["truth"]:
+        rates = r["pixels_per_cpu_second_runs"]
+        assert r["pixels_per_second"] > 0 and len(rates) == r["runs"] >= 1
+        assert min(rates) <= r["pixels_per_cpu_second"] <= max(rates)
     mem = result["memory"]
     assert [r["scanlines"] for r in mem] == [2 * 64, 8 * 64]
     assert all(r["peak_rss_bytes"] > 0 and r["chunks"] * r["chunk"] == r["scanlines"] for r in mem)
