@@ -203,12 +203,12 @@ def test_float16_only_where_the_cpu_computes_it():
     """XLA computes float16 natively on a CPU with AVX512-FP16 (single-rounding float16
     fused multiply-adds), and the kernels are built for it there; elsewhere XLA's float16
     is not that arithmetic, so the XLA loop runs."""
-    has = "avx512_fp16" in native._cpu_signature().split()
-    assert HAS_F16 == has
+    # (a compiler without AVX512-FP16 leaves float16 out even on such a CPU)
+    assert not HAS_F16 or "avx512_fp16" in native._cpu_signature().split()
     y = jnp.ones(5, jnp.float16)
     got = native.call("chebyshev", (y, y, y), 8)
-    assert (got is None) != has
-    if has:
+    assert (got is None) != HAS_F16
+    if HAS_F16:
         assert got.dtype == jnp.float16 and got.shape == (5, 9)
 
 
