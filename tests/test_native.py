@@ -114,7 +114,11 @@ def test_property_kernels_match_on_random_rows(method, dtype, rows, steps, max_p
     wa, wt = rng.uniform(-1, 1, (2, rows))
     phi = rng.uniform(0, max_phi, rows)
     args = _kernel_inputs(method, wa, wt, phi, dtype)
-    np.testing.assert_array_equal(_direct(method, args, steps, True), _direct(method, args, steps, False))
+    got, want = _direct(method, args, steps, True), _direct(method, args, steps, False)
+    if method == "demoivre-blocked" and rows == 1:     # XLA's own exception (see below)
+        _within_ulps(got[0], want[0], wa, wt, dtype, 2)
+    else:
+        np.testing.assert_array_equal(got, want)
 
 
 @given(st.sampled_from(KERNELS), st.integers(1, 40), st.integers(3, 70),
@@ -180,23 +184,39 @@ def test_the_methods_with_kernels_are_the_recurrences():
     assert set(native.METHODS) == {m for m, v in methods.METHODS.items() if v.recurrence}
 
 
+def _within_ulps(got, want, wa, wt, dtype, n):
+    """|got - want| <= n ulps of the weights' scale, row by row."""
+    ulp = float(jnp.finfo(dtype).eps) * (np.abs(wa) + np.abs(wt))[:, None]
+    assert np.all(np.abs(got.astype(np.float64) - want.astype(np.float64)) <= n * ulp)
+
+
 @pytest.mark.parametrize("dtype", [jnp.float32, jnp.bfloat16])
 @pytest.mark.parametrize("steps", [5, 16, 17, 40, 1024])
-def test_blocked_with_one_dimensional_weights(dtype, steps):
-    """The pipeline hands demoivre-blocked weights of shape (C, S), where the kernel is
-    the XLA program bitwise (the tests above). With weights of shape (S,), XLA fuses the
-    other product of Im(W_m P_j) in the block product (and, for k < 16, others), so its
-    values there differ from its own (1, S) values by an ulp; the kernel's do not depend
-    on the shape, and stay within two ulps of the weights' scale of XLA's."""
+@pytest.mark.parametrize("rows", [1, 64])
+def test_blocked_where_xla_depends_on_the_shape(dtype, steps, rows):
+    """XLA's fused multiply-adds in demoivre-blocked's block product depend on the
+    weights' shape: for (C, S) with C S > 1 it fuses the second product of Im(W_m P_j),
+    and the kernel is its values bitwise (the tests above); for 1-D weights (S,), and for
+    a lone single-channel row (1, 1), it fuses others, so its values differ from its own
+    batched ones by an ulp. The kernel's values do not depend on the shape, and stay
+    within two ulps of the weights' scale of XLA's there."""
     rng = np.random.default_rng(steps)
-    wa, wt = rng.uniform(-1, 1, (2, 64))
-    args = _kernel_inputs("demoivre-blocked", wa, wt, rng.uniform(0, 0.3, 64), dtype)
+    wa, wt = rng.uniform(-1, 1, (2, rows))
+    args = _kernel_inputs("demoivre-blocked", wa, wt, rng.uniform(0, 0.3, rows), dtype)
     flat = [a[0] if a.ndim == 2 else a for a in args]
     native_2d, native_1d = (_direct("demoivre-blocked", a, steps, True) for a in (args, flat))
     np.testing.assert_array_equal(native_1d, native_2d[0])
-    xla_1d = _direct("demoivre-blocked", flat, steps, False).astype(np.float64)
-    ulp = float(jnp.finfo(dtype).eps) * (np.abs(wa) + np.abs(wt))[:, None]
-    assert np.all(np.abs(native_1d.astype(np.float64) - xla_1d) <= 2 * ulp)
+    _within_ulps(native_1d, _direct("demoivre-blocked", flat, steps, False), wa, wt, dtype, 2)
+    if rows == 1:
+        _within_ulps(native_2d[0], _direct("demoivre-blocked", args, steps, False)[0], wa, wt, dtype, 2)
+
+
+def test_blocked_lone_scanline_within_ulps(monkeypatch):
+    """Through the pipeline, the lone single-channel scanline: weights (1, 1)."""
+    for k in (3, 17, 100):
+        na, nb, light, _ = _scanlines(1, seed=k)
+        a, b = _both(monkeypatch, "demoivre-blocked", na, nb, light, k, dtype="float32")
+        np.testing.assert_allclose(a.diffuse, b.diffuse, rtol=0, atol=4 * 2.0 ** -23)
 
 
 def test_float16_only_where_the_cpu_computes_it():

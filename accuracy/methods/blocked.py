@@ -13,7 +13,8 @@ Sources: Hast, Barrera & Bengtsson, WSCG 2003 (the recurrence); the blocking is 
 usual two-level form of a linear recurrence (Blelloch, CMU-CS-90-190, sec. 1.4).
 
 On the jax backend (CPU) it runs as the native kernel ``blocked`` (accuracy/native/
-recur.cc), the same products with XLA's fused multiply-adds for weights of shape (C, S).
+recur.cc), the same products with XLA's fused multiply-adds for weights of shape (C, S)
+with C S > 1; for a lone single-channel scanline XLA fuses others (within two ulps).
 """
 
 from __future__ import annotations

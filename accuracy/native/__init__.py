@@ -25,10 +25,12 @@ Elsewhere XLA's float16 is another arithmetic and the XLA loop runs.
 Z^1..Z^16 and the anchors Z^(16m)) and one large broadcasting product; its kernel runs
 the recurrences in the lanes of 16 rows and then writes each row as one contiguous
 stream, 16 samples a vector. XLA's fused multiply-adds in that product depend on the
-weights' shape: for (C, S), the pipeline's, it fuses the second product of Im(W P) =
-Re(W) Im(P) + Im(W) Re(P), and the kernel does the same (bitwise, every k and C tested);
-for weights of shape (S,) it fuses the first, so a direct call with 1-D weights agrees
-within an ulp, not bitwise (the kernel's values do not depend on the shape).
+weights' shape: for (C, S) with C S > 1, the pipeline's but for a lone single-channel
+scanline, it fuses the second product of Im(W P) = Re(W) Im(P) + Im(W) Re(P), and the
+kernel does the same (bitwise, every k and C tested); for weights of shape (S,) or
+(1, 1) it fuses others, so there the two agree within two ulps, not bitwise. The
+kernel's values do not depend on the shape (XLA's do: a scanline shaded alone and in a
+batch can differ by an ulp).
 
 The kernels are built with the machine's C++ compiler (``$CXX``, else ``c++`` or ``g++``)
 against the FFI headers that ship with jaxlib, into ``$ACCURACY_CACHE`` (default

@@ -422,8 +422,8 @@ void run_rows(ffi::ThreadPool& pool, const S<T>* const* params, S<T>* out, int64
 // blocked.py: P_j = Z^j (j <= B) by P_j = P_(j-1) Z, W_m = Z^(mB) by W_m = W_(m-1) P_B;
 // Z_(mB+j) = W_m P_j and I = wa Re(Z_(mB+j)) + wt Im(Z_(mB+j)), term for term, with the
 // first product of each sum fused except in Im(W_m P_j) = Re W Im P + Im W Re P, where
-// XLA fuses the second for weights of shape (C, S), the pipeline's (for weights of
-// shape (S,) it fuses the first; accuracy/native/__init__.py). The recurrences run in the lanes of L rows at once;
+// XLA fuses the second for weights of shape (C, S) with C S > 1 (for (S,) and (1, 1)
+// it fuses others; accuracy/native/__init__.py). The recurrences run in the lanes of L rows at once;
 // the products then go row by row, B samples a vector, so each row is written as one
 // contiguous stream (no transposes, no cache-set conflicts between rows).
 struct Blocked {
