@@ -719,8 +719,10 @@ def _alloc_words(env) -> str:
 def _native_words(env) -> str:
     n = env.get("native") or {}
     if n.get("native"):
-        return (f"native kernels (`accuracy.native`, {n.get('compiler')}, `{n.get('flags')}`; "
-                "bitwise the XLA loop's values)")
+        formats = ", ".join(n.get("dtypes") or ("float32", "float64", "bfloat16"))
+        return (f"native kernels in {formats} (`accuracy.native`, {n.get('compiler')}, `{n.get('flags')}`; "
+                "bitwise the XLA program's values, within a few ulps where XLA itself fuses "
+                "differently: `tests/test_native.py`)")
     return f"XLA loops ({n.get('reason', 'native kernels not recorded')})"
 
 
