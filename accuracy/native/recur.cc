@@ -4,8 +4,8 @@
 // step, PERF-NOTES.md), several times the cost of writing the output. Here one call runs
 // the whole recurrence: 16 scanlines (float32; 8 for float64, 32 for the 16-bit formats)
 // in the lanes of a SIMD register, the steps in order, tiles of 16 steps transposed in registers and stored as
-// whole cache lines of the samples-contiguous (rows, k+1) output (float32; the other
-// formats store a sample at a time), the blocks of rows
+// whole cache lines of the samples-contiguous (rows, k+1) output (float32; float16 as
+// 32-byte runs, the other formats a sample at a time), the blocks of rows
 // split over XLA's intra-op thread pool.
 //
 // Rounding: every step is the method's own expression, with the fused multiply-adds that
@@ -294,6 +294,28 @@ struct LineRows {
 };
 #endif
 
+#if defined(__AVX512F__) && ACCURACY_F16
+// A tile of 32 steps x 32 lanes of float16 to 32 rows, as four 16 x 16 blocks: each
+// step's 16 values widened to 32-bit containers (bits unchanged), transposed as float32
+// is, narrowed back and stored as one 32-byte run a row (unaligned: rows are 2 (k+1)
+// bytes apart). Only lanes < ``lanes`` are stored.
+inline void put_half_tile(const _Float16 (*v)[32], _Float16* const* row, int64_t n0, int lanes) {
+  for (int h = 0; h < 2; ++h) {             // lanes 16 h ..
+    if (16 * h >= lanes) break;
+    for (int q = 0; q < 2; ++q) {           // steps 16 q ..
+      __m512 r[16];
+      for (int j = 0; j < 16; ++j)
+        r[j] = _mm512_castsi512_ps(_mm512_cvtepu16_epi32(
+            _mm256_load_si256(reinterpret_cast<const __m256i*>(v[16 * q + j] + 16 * h))));
+      transpose16(r);
+      for (int l = 0; l < 16 && 16 * h + l < lanes; ++l)
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(row[16 * h + l] + n0 + 16 * q),
+                            _mm512_cvtepi32_epi16(_mm512_castps_si512(r[l])));
+    }
+  }
+}
+#endif
+
 template <class X, class = void> struct has_prepare : std::false_type {};
 template <class X> struct has_prepare<X, std::void_t<decltype(std::declval<X&>().prepare(int64_t{}))>> : std::true_type {};
 
@@ -305,6 +327,11 @@ template <template <typename, int> class M, typename T>
 void run_block(const S<T>* const* p, S<T>* out, int64_t n, int64_t r0, int64_t rs, int lanes) {
   constexpr int L = 64 / sizeof(T), W = G * L;
   constexpr bool lines_ok = std::is_same<T, float>::value;   // LineRows writes float32 rows
+#if defined(__AVX512F__) && ACCURACY_F16
+  constexpr bool half_ok = std::is_same<T, _Float16>::value && G == 1;   // put_half_tile
+#else
+  constexpr bool half_ok = false;
+#endif
   M<T, W> m;
   S<T>* row[W];
   for (int l = 0; l < W; ++l) {
@@ -318,6 +345,7 @@ void run_block(const S<T>* const* p, S<T>* out, int64_t n, int64_t r0, int64_t r
     for (int64_t h = 0; h < heads; ++h) row[l][h] = p[h][r0 + l * rs];
   Tile<T, L> tile;
   int vec_groups = 0;                       // groups written by LineRows, the rest scalar
+  const int vec_lanes = half_ok ? lanes : 0; // lanes written by put_half_tile
 #if defined(__AVX512F__)
   LineRows lines[G];
   if constexpr (lines_ok) {
@@ -336,8 +364,11 @@ void run_block(const S<T>* const* p, S<T>* out, int64_t n, int64_t r0, int64_t r
         lines[g].put(steps, n0, n0 == heads);
       }
     }
+#if ACCURACY_F16
+    if constexpr (half_ok) put_half_tile(tile.v, row, n0, lanes);
 #endif
-    for (int l = vec_groups * L; l < lanes; ++l)
+#endif
+    for (int l = std::max(vec_groups * L, vec_lanes); l < lanes; ++l)
       for (int j = 0; j < L; ++j) row[l][n0 + j] = Storage<T>::store(tile.v[j][l]);
   }
 #if defined(__AVX512F__)
