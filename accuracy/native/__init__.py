@@ -64,8 +64,8 @@ METHODS = {"demoivre": "demoivre", "demoivre-prefix": "prefix", "chebyshev": "ch
            "demoivre-blocked": "blocked"}
 DTYPES = ("float32", "float64", "bfloat16")     # and float16 where the CPU has it (dtypes())
 
-FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=off", "-std=c++17",
-         "-shared", "-fPIC")
+FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=off", "-fopenmp-simd",
+         "-std=c++17", "-shared", "-fPIC")
 
 
 def wanted() -> bool:

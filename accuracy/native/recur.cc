@@ -41,6 +41,21 @@ namespace ffi = xla::ffi;
 
 namespace {
 
+// The lane loops are independent across lanes; "omp simd" (-fopenmp-simd: no OpenMP
+// runtime) has GCC vectorize them whatever its cost model says. Left to it, whether it
+// vectorized Reinsch's float32 step changed with unrelated edits elsewhere in this file
+// (measured: 0.7 ms, then 2.2 ms, 4096 x 1025). Not for BF (below), whose loops GCC
+// vectorizes better by itself (forced: demoivre 2.4 -> 16.6 ms).
+struct BF;
+template <typename T, int L, typename F> __attribute__((always_inline)) inline void each_lane(F&& f) {
+  if constexpr (std::is_same<T, BF>::value) {
+    for (int l = 0; l < L; ++l) f(l);
+  } else {
+    _Pragma("omp simd") for (int l = 0; l < L; ++l) f(l);
+  }
+}
+#define LANES(T, L, ...) each_lane<T, L>([&](int l) __attribute__((always_inline)) __VA_ARGS__)
+
 template <typename T> inline T fma_(T a, T b, T c) { return std::fma(a, b, c); }
 
 #if defined(__AVX512FP16__)
@@ -101,12 +116,12 @@ template <typename T, int L> struct DeMoivre {
     wa[l] = ld<T>(p[0], i); wt[l] = ld<T>(p[1], i); c[l] = ld<T>(p[2], i); s[l] = ld<T>(p[3], i); zr[l] = 1; zi[l] = 0;
   }
   void step(T* y) {
-    for (int l = 0; l < L; ++l) {
+    LANES(T, L, {
       T r = fma_(zr[l], c[l], -(zi[l] * s[l]));
       T q = fma_(zr[l], s[l], zi[l] * c[l]);
       zr[l] = r; zi[l] = q;
       y[l] = fma_(wa[l], r, wt[l] * q);
-    }
+    });
   }
 };
 
@@ -118,12 +133,12 @@ template <typename T, int L> struct Singleton {
     wa[l] = ld<T>(p[0], i); wt[l] = ld<T>(p[1], i); a[l] = ld<T>(p[2], i); b[l] = ld<T>(p[3], i); zc[l] = 1; zs[l] = 0;
   }
   void step(T* y) {
-    for (int l = 0; l < L; ++l) {
+    LANES(T, L, {
       T c = zc[l] - fma_(a[l], zc[l], b[l] * zs[l]);
       T s = zs[l] - fma_(a[l], zs[l], -(b[l] * zc[l]));
       zc[l] = c; zs[l] = s;
       y[l] = fma_(wa[l], c, wt[l] * s);
-    }
+    });
   }
 };
 
@@ -133,10 +148,10 @@ template <typename T, int L> struct Chebyshev {
   T prev[L], cur[L], two_c[L];
   void load(int l, const S<T>* const* p, int64_t i) { prev[l] = ld<T>(p[0], i); cur[l] = ld<T>(p[1], i); two_c[l] = ld<T>(p[2], i); }
   void step(T* y) {
-    for (int l = 0; l < L; ++l) {
+    LANES(T, L, {
       T nxt = fma_(two_c[l], cur[l], -prev[l]);
       prev[l] = cur[l]; cur[l] = nxt; y[l] = nxt;
-    }
+    });
   }
 };
 
@@ -146,11 +161,11 @@ template <typename T, int L> struct Reinsch {
   T d[L], cur[L], lam[L];
   void load(int l, const S<T>* const* p, int64_t i) { cur[l] = ld<T>(p[1], i); d[l] = ld<T>(p[2], i); lam[l] = ld<T>(p[3], i); }
   void step(T* y) {
-    for (int l = 0; l < L; ++l) {
+    LANES(T, L, {
       T dn = fma_(lam[l], cur[l], d[l]);
       T nxt = cur[l] + dn;
       d[l] = dn; cur[l] = nxt; y[l] = nxt;
-    }
+    });
   }
 };
 
@@ -172,11 +187,11 @@ template <typename T, int L> struct Prefix {
   // a b, the first factor's product fused (prefix._cmul: ar br - ai bi, ar bi + ai br)
   __attribute__((always_inline)) static void cmul(const T* ar, const T* ai, const T* br, const T* bi,
                                                   T* zr, T* zi) {
-    for (int l = 0; l < L; ++l) {
+    LANES(T, L, {
       T a = ar[l], b = ai[l], x = br[l], y = bi[l];
       zr[l] = fma_(a, x, -(b * y));
       zi[l] = fma_(a, y, b * x);
-    }
+    });
   }
   // re/im[i] (i < n): the scan of n copies of P; scratch holds 2 n L values. (Writing
   // the odd outputs in place at doubling strides instead of copying them measured slower:
@@ -213,7 +228,7 @@ template <typename T, int L> struct Prefix {
     if (at == 0) { r = c; i = s; }
     else if (at % 2) { r = sub_re + (at / 2) * L; i = sub_im + (at / 2) * L; }
     else cmul(sub_re + (at / 2 - 1) * L, sub_im + (at / 2 - 1) * L, c, s, zr, zi);
-    for (int l = 0; l < L; ++l) y[l] = fma_(wa[l], r[l], wt[l] * i[l]);
+    LANES(T, L, { y[l] = fma_(wa[l], r[l], wt[l] * i[l]); });
     ++at;
   }
 };
@@ -473,25 +488,25 @@ struct Blocked {
     T* ar = pi + (B + 1) * L;           // W_m, m < m_all
     T* ai = ar + m_all * L;
     alignas(64) T c[L], s[L], wa[L], wt[L];
-    for (int l = 0; l < L; ++l) {
+    LANES(T, L, {
       int64_t r = r0 + (l < lanes ? l : 0);
       wa[l] = ld<T>(p[0], r); wt[l] = ld<T>(p[1], r); c[l] = ld<T>(p[2], r); s[l] = ld<T>(p[3], r);
       pr[l] = 1; pi[l] = 0; ar[l] = 1; ai[l] = 0;
-    }
+    });
     for (int j = 1; j <= b; ++j)        // power: zr c - zi s, zr s + zi c
-      for (int l = 0; l < L; ++l) {
+      LANES(T, L, {
         T zr = pr[(j - 1) * L + l], zi = pi[(j - 1) * L + l];
         pr[j * L + l] = fma_(zr, c[l], -(zi * s[l]));
         pi[j * L + l] = fma_(zr, s[l], zi * c[l]);
-      }
+      });
     const T* br = pr + b * L;
     const T* bi = pi + b * L;
     for (int64_t m = 1; m < m_all; ++m) // anchor: wr br - wi bi, wr bi + wi br
-      for (int l = 0; l < L; ++l) {
+      LANES(T, L, {
         T wr = ar[(m - 1) * L + l], wi = ai[(m - 1) * L + l];
         ar[m * L + l] = fma_(wr, br[l], -(wi * bi[l]));
         ai[m * L + l] = fma_(wr, bi[l], wi * br[l]);
-      }
+      });
     for (int l = 0; l < lanes; ++l) {
       alignas(64) T qr[B], qi[B];
       for (int j = 0; j < b; ++j) { qr[j] = pr[j * L + l]; qi[j] = pi[j * L + l]; }
