@@ -54,7 +54,8 @@ def test_the_kernels_build_and_load():
 @pytest.mark.parametrize("dtype,S,k", [("float32", 1, 3), ("float32", 15, 16), ("float32", 16, 17),
                                        ("float32", 33, 64), ("float32", 257, 1024),
                                        ("float32", 100, 1023), ("float64", 9, 16), ("float64", 70, 300),
-                                       ("float16", 1, 3), ("float16", 16, 17), ("float16", 31, 33), ("float16", 32, 64), ("float16", 100, 1024),
+                                       ("float16", 1, 3), ("float16", 16, 17), ("float16", 31, 33),
+                                       ("float16", 32, 64), ("float16", 100, 1024),
                                        ("bfloat16", 16, 17), ("bfloat16", 40, 100)])
 def test_bitwise_equal_to_the_xla_loop(monkeypatch, method, dtype, S, k):
     # S around the 16- (float32) and 8-lane (float64) blocks, k + 1 around the 16- and
@@ -84,11 +85,11 @@ def test_small_k_within_a_few_ulps(monkeypatch, method, dtype):
     if dtype == "float16" and not HAS_F16:
         pytest.skip("no float16 kernels on this CPU")
     na, nb, light, _ = _scanlines(40, seed=5)
-    u = float(np.finfo(dtype).eps) / 2
+    eps = float(np.finfo(dtype).eps)
     for k in (1, 2):
         a, b = _both(monkeypatch, method, na, nb, light, k, dtype=dtype)
         np.testing.assert_allclose(a.diffuse.astype(np.float64), b.diffuse.astype(np.float64),
-                                   rtol=0, atol=8 * u)
+                                   rtol=0, atol=native.AGREEMENT_ULPS["small_k"] * eps)
 
 
 def _kernel_inputs(method, wa, wt, phi, dtype):
@@ -116,7 +117,7 @@ def test_property_kernels_match_on_random_rows(method, dtype, rows, steps, max_p
     args = _kernel_inputs(method, wa, wt, phi, dtype)
     got, want = _direct(method, args, steps, True), _direct(method, args, steps, False)
     if method == "demoivre-blocked" and rows == 1:     # XLA's own exception (see below)
-        _within_ulps(got[0], want[0], wa, wt, dtype, 2)
+        _within_ulps(got[0], want[0], wa, wt, dtype, BLOCKED_ULPS)
     else:
         np.testing.assert_array_equal(got, want)
 
@@ -184,6 +185,9 @@ def test_the_methods_with_kernels_are_the_recurrences():
     assert set(native.METHODS) == {m for m, v in methods.METHODS.items() if v.recurrence}
 
 
+BLOCKED_ULPS = native.AGREEMENT_ULPS["blocked_shape"]
+
+
 def _within_ulps(got, want, wa, wt, dtype, n):
     """|got - want| <= n ulps of the weights' scale, row by row."""
     ulp = float(jnp.finfo(dtype).eps) * (np.abs(wa) + np.abs(wt))[:, None]
@@ -206,17 +210,19 @@ def test_blocked_where_xla_depends_on_the_shape(dtype, steps, rows):
     flat = [a[0] if a.ndim == 2 else a for a in args]
     native_2d, native_1d = (_direct("demoivre-blocked", a, steps, True) for a in (args, flat))
     np.testing.assert_array_equal(native_1d, native_2d[0])
-    _within_ulps(native_1d, _direct("demoivre-blocked", flat, steps, False), wa, wt, dtype, 2)
+    _within_ulps(native_1d, _direct("demoivre-blocked", flat, steps, False), wa, wt, dtype, BLOCKED_ULPS)
     if rows == 1:
-        _within_ulps(native_2d[0], _direct("demoivre-blocked", args, steps, False)[0], wa, wt, dtype, 2)
+        _within_ulps(native_2d[0], _direct("demoivre-blocked", args, steps, False)[0], wa, wt, dtype,
+                     BLOCKED_ULPS)
 
 
 def test_blocked_lone_scanline_within_ulps(monkeypatch):
-    """Through the pipeline, the lone single-channel scanline: weights (1, 1)."""
+    """Through the pipeline, the lone single-channel scanline: weights (1, 1), whose
+    scale |wa| + |wt| is at most 2 (unit vectors)."""
     for k in (3, 17, 100):
         na, nb, light, _ = _scanlines(1, seed=k)
         a, b = _both(monkeypatch, "demoivre-blocked", na, nb, light, k, dtype="float32")
-        np.testing.assert_allclose(a.diffuse, b.diffuse, rtol=0, atol=4 * 2.0 ** -23)
+        np.testing.assert_allclose(a.diffuse, b.diffuse, rtol=0, atol=2 * BLOCKED_ULPS * 2.0 ** -23)
 
 
 def test_float16_only_where_the_cpu_computes_it():

@@ -64,6 +64,18 @@ METHODS = {"demoivre": "demoivre", "demoivre-prefix": "prefix", "chebyshev": "ch
            "demoivre-blocked": "blocked"}
 DTYPES = ("float32", "float64", "bfloat16")     # and float16 where the CPU has it (dtypes())
 
+# Where XLA itself fuses differently from the kernel, the two agree within these many
+# ulps of 1 (the format's eps), not bitwise (tests/test_native.py): small_k on the
+# intensity itself, blocked_shape times the weights' scale |wa| + |wt|.
+AGREEMENT_ULPS = {
+    # k <= 2: XLA inlines a loop of one step (or none) into its neighbours and picks
+    # other fused multiply-adds there; the kernel keeps the same ones at every k
+    "small_k": 4,
+    # demoivre-blocked with weights (S,) or (1, 1): XLA fuses another product of
+    # Im(W_m P_j) in the block product (above); one product's rounding, twice
+    "blocked_shape": 2,
+}
+
 FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=512", "-ffp-contract=off", "-fopenmp-simd",
          "-std=c++17", "-shared", "-fPIC")
 

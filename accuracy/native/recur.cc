@@ -2,11 +2,11 @@
 //
 // Why: XLA on the CPU runs a loop of k steps as k small kernel launches (about 5-9 us a
 // step, PERF-NOTES.md), several times the cost of writing the output. Here one call runs
-// the whole recurrence: 16 scanlines (float32; 8 for float64, 32 for the 16-bit formats)
-// in the lanes of a SIMD register, the steps in order, tiles of 16 steps transposed in registers and stored as
-// whole cache lines of the samples-contiguous (rows, k+1) output (float32; float16 as
-// 32-byte runs, the other formats a sample at a time), the blocks of rows
-// split over XLA's intra-op thread pool.
+// the whole recurrence: 16 scanlines (float32 and bfloat16, which computes in float32;
+// 8 for float64, 32 for float16) in the lanes of a SIMD register, the steps in order,
+// tiles of steps transposed in registers and stored as whole cache lines of the
+// samples-contiguous (rows, k+1) output (float32; float16 as 32-byte runs, the other
+// formats a sample at a time), the blocks of rows split over XLA's intra-op thread pool.
 //
 // Rounding: every step is the method's own expression, with the fused multiply-adds that
 // XLA's CPU compiler (LLVM's contraction: the first product of a + or - is fused) puts
@@ -360,7 +360,6 @@ void run_block(const S<T>* const* p, S<T>* out, int64_t n, int64_t r0, int64_t r
     for (int64_t h = 0; h < heads; ++h) row[l][h] = p[h][r0 + l * rs];
   Tile<T, L> tile;
   int vec_groups = 0;                       // groups written by LineRows, the rest scalar
-  const int vec_lanes = half_ok ? lanes : 0; // lanes written by put_half_tile
 #if defined(__AVX512F__)
   LineRows lines[G];
   if constexpr (lines_ok) {
@@ -368,6 +367,7 @@ void run_block(const S<T>* const* p, S<T>* out, int64_t n, int64_t r0, int64_t r
     for (int g = 0; g < vec_groups; ++g) lines[g].init(row + g * L, heads);
   }
 #endif
+  const int vec_lanes = half_ok ? lanes : vec_groups * L;   // lanes the vector stores write
   int64_t n0 = heads;
   for (; n0 + L <= n; n0 += L) {            // whole tiles
     for (int j = 0; j < L; ++j) m.step(tile.v[j]);
@@ -383,7 +383,7 @@ void run_block(const S<T>* const* p, S<T>* out, int64_t n, int64_t r0, int64_t r
     if constexpr (half_ok) put_half_tile(tile.v, row, n0, lanes);
 #endif
 #endif
-    for (int l = std::max(vec_groups * L, vec_lanes); l < lanes; ++l)
+    for (int l = vec_lanes; l < lanes; ++l)
       for (int j = 0; j < L; ++j) row[l][n0 + j] = Storage<T>::store(tile.v[j][l]);
   }
 #if defined(__AVX512F__)
@@ -469,9 +469,9 @@ void run_rows(ffi::ThreadPool& pool, const S<T>* const* params, S<T>* out, int64
 // Z_(mB+j) = W_m P_j and I = wa Re(Z_(mB+j)) + wt Im(Z_(mB+j)), term for term, with the
 // first product of each sum fused except in Im(W_m P_j) = Re W Im P + Im W Re P, where
 // XLA fuses the second for weights of shape (C, S) with C S > 1 (for (S,) and (1, 1)
-// it fuses others; accuracy/native/__init__.py). The recurrences run in the lanes of L rows at once;
-// the products then go row by row, B samples a vector, so each row is written as one
-// contiguous stream (no transposes, no cache-set conflicts between rows).
+// it fuses others; accuracy/native/__init__.py). The recurrences run in the lanes of L
+// rows at once; the products then go row by row, B samples a vector, so each row is
+// written as one contiguous stream (no transposes, no cache-set conflicts between rows).
 struct Blocked {
   static constexpr int Params = 4;
   static constexpr int B = 16;        // blocked.BLOCK
@@ -512,25 +512,23 @@ struct Blocked {
       for (int j = 0; j < b; ++j) { qr[j] = pr[j * L + l]; qi[j] = pi[j * L + l]; }
       const T u = wa[l], v = wt[l];
       S<T>* y = out + (r0 + l) * n;
+      // I(mB + j) from W_m = x + i w and P_j
+      auto pixel = [&](T x, T w, int j) __attribute__((always_inline)) {
+        T zr = fma_(x, qr[j], -(w * qi[j]));
+        T zi = fma_(w, qr[j], x * qi[j]);
+        return Storage<T>::store(fma_(u, zr, v * zi));
+      };
       int64_t m = 0;
       if (b == B) {
         for (; (m + 1) * B <= n; ++m) {  // whole blocks: B samples, one vector (float32)
           const T x = ar[m * L + l], w = ai[m * L + l];
           S<T>* ym = y + m * B;
-          for (int j = 0; j < B; ++j) {
-            T zr = fma_(x, qr[j], -(w * qi[j]));
-            T zi = fma_(w, qr[j], x * qi[j]);
-            ym[j] = Storage<T>::store(fma_(u, zr, v * zi));
-          }
+          for (int j = 0; j < B; ++j) ym[j] = pixel(x, w, j);
         }
       }
       for (; m < m_all; ++m) {          // the last, partial block
         const T x = ar[m * L + l], w = ai[m * L + l];
-        for (int j = 0; j < b && m * b + j < n; ++j) {
-          T zr = fma_(x, qr[j], -(w * qi[j]));
-          T zi = fma_(w, qr[j], x * qi[j]);
-          y[m * b + j] = Storage<T>::store(fma_(u, zr, v * zi));
-        }
+        for (int j = 0; j < b && m * b + j < n; ++j) y[m * b + j] = pixel(x, w, j);
       }
     }
   }
