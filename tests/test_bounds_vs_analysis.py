@@ -18,14 +18,16 @@ error on every case of the bounds sweep):
 - the two-term recurrences (chebyshev, reinsch): the analysis carries a recurrence's
   deviation in one norm (``analysis.recur``: cond(S) times the step's growth per step),
   where the closed form sums the exact gains |U_m(cos phi)| <= min(m + 1, 1 / sin phi);
-- the blocked and prefix orders of De Moivre: their complex products run on
-  componentwise balls (a rotated box boxed again: the wrapping effect), where the
-  closed form bounds the product of n factors by moduli;
-- phong: I = L.N / |N| with the balls of L.N and |N| independent, so the radial part of
-  N's error (which the quotient cancels) is counted twice; the closed form bounds the
-  quotient's Lipschitz constant (Dunkl-Williams);
 - angular: the table's branches on balls (the reflection about pi, the bin index): an
-  undecided branch takes the hull of both, and that share dominates its analysis;
+  undecided branch takes the hull of both, and that share dominates its analysis.
+
+The blocked and prefix orders of De Moivre (complex products on componentwise balls: a
+rotated box boxed again) and phong (L.N / |N| with independent balls, N's radial error
+counted twice) are looser in the analysis by construction too, but since each operation's
+rounding is taken in its sharp form (``ball.binade``: u times the binade, not u |x|) the
+analysis lies below their closed forms on this design (smallest: 0.9992x within the
+slack for blocked and prefix, float64 at theta = 4e-8; 1.17x for phong); the bounds sweep
+counts, on its larger design, where it still does not (``closed_below_analysis``).
 
 float64 runs with the others since the balls' centres are carried in long double for it
 (``analysis.ball.Model.centre``; with float64 centres each operation's centre rounding
@@ -51,19 +53,12 @@ SEED = 6151           # used nowhere else in the project
 XFAIL = {      # measured on this design (closed / analysis, the smallest)
     "chebyshev": "the recurrence's norm-wise propagation (analysis.recur: cond(S) times the step's "
                  "growth) against the closed form's exact gains |U_m| <= min(m+1, 1/sin phi): "
-                 "0.72x at theta 4.1e-3, k = 8, float32",
+                 "0.70x at theta 4.0e-8, k = 8, float64 (jax)",
     "reinsch": "the recurrence's norm-wise propagation (analysis.recur) against the closed form's "
-               "exact gains: 0.58x at theta 0.126, k = 64, float16",
-    "demoivre-blocked": "the blocked powers' complex products on componentwise balls (the wrapping "
-                        "of a rotated box), where the closed form bounds moduli: 0.59x near pi, "
-                        "k = 64, float16 (the sequential demoivre, carried by analysis.recur, passes)",
-    "demoivre-prefix": "the prefix scan's complex products on componentwise balls (wrapping), where "
-                       "the closed form bounds moduli: 0.56x near pi, k = 64, float16",
-    "phong": "L.N / |N| with independent balls for L.N and |N| (N's radial error, which the "
-             "quotient cancels, counted twice): 0.89x at theta 3.8e-4, float32",
+               "exact gains: 0.59x at theta 0.126, k = 64, float16 (numpy)",
     "angular": "the table's branches on balls (the reflection about pi and the bin index, an "
-               "undecided branch takes the hull of both): 96% of the analysis there is its "
-               "'higher order and branches' share; 0.26x near pi, k = 64, float16",
+               "undecided branch takes the hull of both): 96% of the analysis near pi is its "
+               "'higher order and branches' share; 0.0031x at theta 1.0e-7, k = 1, float64 (jax)",
 }
 
 

@@ -16,15 +16,17 @@ so |q^ - q*| <= r + e, which is the bound the analysis reports.
 
     z^ = (x^ op y^)(1 + d) + h,   |d| <= u_eff,   |h| <= tiny where z could be subnormal
 
-with u_eff the format's u (widened by the float32 rounding for 16-bit formats that XLA
-computes in float32 and rounds back: (1 + u32)(1 + u) - 1 <= u (1 + 2^-15)), and tiny the
+with u_eff the format's u (widened by the wider rounding of the operations carried out in
+float32 (XLA's 16-bit arithmetic) or float64 (numpy's n/k) and rounded back:
+(1 + u_w)(1 + u) - 1 = u + u_w (1 + u)), and tiny the
 smallest normal (a flush to zero moves a value by less). Every d may be 0, so an operation
 that is not rounded - the product inside a fused multiply-add, an intermediate that XLA
 keeps in float32 - is a case of the model: one model covers numpy's per-operation
-rounding and XLA's contraction alike. It does not cover a reassociation (no fast-math
+rounding and XLA's contraction alike. The relative error is taken in its sharp form,
+|d (x^ op y^)| <= u_eff binade(|x^ op y^|) with binade(y) = 2^floor(log2 y) (``binade``). It does not cover a reassociation (no fast-math
 flags; ``accuracy.analysis.assumptions``). Library functions contribute their measured,
 declared error (``accuracy.libm``): |f^(x^) - f(x^)| <= D ulp(f(x^)) + floor, with
-ulp(y) <= 2 u |y|.
+ulp(y) = 2 u binade(|y|).
 
 Each new radius is the sum of the first-order terms and the products of radii (the
 second-order terms are kept, not dropped: |x^ y^ - m_x m_y| <= |m_x| r_y + |m_y| r_x +
@@ -74,6 +76,17 @@ def _up_own(x, scaled=False):
     if np.isnan(x.sum()):
         x[np.isnan(x)] = np.inf
     return x
+
+
+def binade(x):
+    """2^floor(log2 x) for x >= 0 (float64; 0 for 0 and for subnormals, inf for inf and NaN):
+    the rounding to nearest of any y with |y| <= x moves it by at most u binade(x), half an
+    ulp of the binade |y| lies in (at a power of two, where the binade steps up, y is exact),
+    and ulp(y) <= 2 u binade(x) - the sharp form of |fl(y) - y| <= u |y| (Higham, Accuracy and
+    Stability, thm. 2.2 and its proof), which wastes up to a factor 2 below each power of
+    two (cos(phi) just below 1: ulp = u, not 2u). Masks the significand's bits off."""
+    b = np.asarray(x, np.float64)
+    return (b.view(np.uint64) & np.uint64(0xFFF0000000000000)).view(np.float64)
 
 
 def _radius(x):
@@ -131,9 +144,12 @@ class Model:
 def model(fmt, backend: str) -> Model:
     u = fmt.unit_roundoff
     if fmt.precision < 53:
-        # an operation carried out in float32 or float64 and rounded back to the format
-        # (XLA's 16-bit arithmetic, numpy's ratio n/k) rounds twice: (1 + 2^-24)(1 + u) - 1
-        u = u * (1 + 2.0 ** -14)
+        # an operation carried out in a wider type w and rounded back to the format (XLA's
+        # 16-bit arithmetic in float32, numpy's ratio n/k in float64) rounds twice:
+        # (1 + u_w)(1 + u) - 1 = u + u_w (1 + u), with u_w = 2^-24 below float32's precision
+        # (float16: u (1 + 2^-13 + 2^-24)) and 2^-53 for float32; exact in float64
+        u_w = 2.0 ** -24 if fmt.precision < 24 else 2.0 ** -53
+        u = u + u_w * (1 + u)
     tiny = float(np.finfo(fmt.np_dtype).tiny) if fmt.name != "bfloat16" else 2.0 ** -126
     return Model(u, tiny, fmt.name, backend, centre=centre_type(fmt.precision))
 
@@ -249,11 +265,14 @@ class Ball:
         am = np.abs(m)
         if self.model.only is not None and not self.model.only.counts(kind):
             return Ball(m, _up(r), _up(e), self.model)   # its own error left out
-        # r + u (|m| + r) + h + c, with c = u_c |m| the centre's own rounding, evaluated as
-        # (u + u_c) |m| + (1 + u) r (both factors exact in float64)
+        # r + u binade(|m| (1 + u_c) + r) + h + c, with c = u_c |m| the centre's own rounding:
+        # the value rounded is within r + c of m, and its rounding moves it by at most u times
+        # the binade of its magnitude (``binade``; |m| (1 + u_c) + r rounded up in float64)
         uc = self.model.uc if rounded else 0.0
         am = am.astype(np.float64)      # rounded to nearest: within the UP margin
-        rn = _acc(am * (u + uc), r * (1.0 + u))
+        rn = r + am * uc
+        if u:
+            rn = _acc(rn, u * binade((am * (1.0 + uc) + r) * UP))
         en = _acc(am * uc, e) if rounded else e + 0.0
         # an underflow (or a flush to zero) moves a value by less than the smallest normal,
         # where |m| - r < tiny (taken wider, never narrower); an exact zero stays exact

@@ -3,7 +3,7 @@
 The library functions (sqrt, acos, cos, sin, atan2) propagate their argument's radii
 through the exact function and add its measured, declared error (``accuracy.libm``):
 
-    |f^(x^) - f(x^)| <= D ulp(f(x^)) + floor,   ulp(y) <= 2 u |y|,
+    |f^(x^) - f(x^)| <= D ulp(f(x^)) + floor,   ulp(y) <= 2 u binade(|y|) <= 2 u |y|,
 
 with the centre's own evaluation (in ``Model.centre``) on top. sqrt and acos are monotone, so the
 interval's end points bound them; sin and cos use |f(x + t) - f(x)| <= |f'(x)| |t| + t^2 / 2;
@@ -21,7 +21,7 @@ import numpy as np
 
 SQRT3 = math.sqrt(3.0)
 
-from .ball import UP, Ball, Cond, _cond, _up
+from .ball import UP, Ball, Cond, _cond, _up, binade
 
 def _libm_round(b: Ball, m, r, e, function: str) -> Ball:
     """Add a library function's declared error and the centre's own evaluation to a ball
@@ -34,7 +34,7 @@ def _libm_round(b: Ball, m, r, e, function: str) -> Ball:
     # their type (glibc's double and long double acos, sin, cos, sqrt are within 1 or 2;
     # the margin covers the end-point evaluations too)
     c64 = 8 * b.model.uc * (am + r) + 1e-300
-    r = _up(r + 2 * b.model.u * ulps * (am + r) + floor + c64)
+    r = _up(r + 2 * b.model.u * ulps * binade((am + r + c64) * UP) + floor + c64)
     return Ball(m, r, _up(e + c64), b.model)
 
 
