@@ -240,8 +240,7 @@ def specular(light_method, kernel):
     if light_method.half == "per-pixel":
         return per_pixel_half
     if light_method.half == "incremental":
-        newton = light_method.name == "incremental-newton"
-        return lambda m, f, steps, *, bk, fmt: _incremental(m, f, steps, bk, fmt, newton, half=True)
+        return lambda m, f, steps, *, bk, fmt: _incremental(m, f, steps, bk, fmt, light_method.newton, half=True)
     if light_method.half == "ends":
         return functools.partial(on_half_ends, kernel)
     raise ValueError(f"light_method: {light_method.name} declares no half vector ({light_method.half!r})")

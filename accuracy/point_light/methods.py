@@ -39,6 +39,10 @@ class LightMethod:
     # "per-pixel" normalized at every pixel; "incremental" (N.L + N.V) / sqrt(2 + 2 L.V) by the
     # method's own forward differences; "ends" interpolated as the method interpolates L
     half: str = "ends"
+    # 1/|P - X| by one Newton step from the previous pixel's value (``kernels.newton_rsqrt``)
+    # instead of a square root: such a method is refused where |P - X|^2 grows too fast
+    # between neighbouring pixels for the step to stay positive (``kernels.newton_ratio``)
+    newton: bool = False
 
 
 LIGHT_METHODS: dict[str, LightMethod] = {
@@ -61,7 +65,7 @@ LIGHT_METHODS: dict[str, LightMethod] = {
         source="derived here: incremental, 1/sqrt(Q) by one Newton step seeded with the previous pixel's",
         formula="y(n) = y(n-1) (3 - Q(n) y(n-1)^2) / 2, I(n) = [Re Z_n A(n) + Im Z_n B(n)] y(n)",
         needs="great-circle", model="the Newton iteration in exact arithmetic: error ~ (3/2) (lambda / k)^2",
-        model_order=2.0, half="incremental"),
+        model_order=2.0, half="incremental", newton=True),
     "lerp-L": LightMethod(
         "lerp-L", kernels.lerp_l,
         source="interpolate the light vector like Phong's normal (Phong 1975; Bishop & Weimer 1986 "

@@ -218,12 +218,12 @@ def shade_terms(method, na, nb, light, k, *, light_method="per-pixel", dtype="fl
     """
     shininess = _check_options(view, shininess, eps, fallback)
     cfg, b, fmt, m, args = _configure(method, na, nb, light, k, light_method, dtype, backend, setup, normalize)
-    if cfg.light_method == "incremental-newton":
+    if methods.resolve(cfg.light_method)[0].newton:
         ratio = kernels.newton_ratio(b.light, b.k)
         bad = ~(ratio < kernels.NEWTON_RATIO)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"light: incremental-newton cannot track 1/|P - X| at {inputs.where_in_batch(i, b.shape)}: "
+            raise ValueError(f"light: {cfg.light_method} cannot track 1/|P - X| at {inputs.where_in_batch(i, b.shape)}: "
                              f"|P - X|^2 (homogeneous) grows by {ratio[i]:.3g}x between neighbouring pixels, and "
                              f"Newton's step from the previous pixel's 1/sqrt stays positive only below "
                              f"{kernels.NEWTON_RATIO:g}x (paper/math.md sec. 6.3)" + _depth_note(b.light, i, fmt, newton=True)

@@ -315,9 +315,9 @@ def declared_order(light_method: str, projection: str, against: str = "lam"):
     if lm.model_order is None:
         return None
     if against == "k":
-        return -2.0 if lm.name == "incremental-newton" else 0.0
+        return -2.0 if lm.newton else 0.0
     if projection == "perspective":
-        return 0.0 if lm.name == "incremental-newton" else 1.0
+        return 0.0 if lm.newton else 1.0
     return lm.model_order
 
 
