@@ -49,7 +49,10 @@ ASSUMPTIONS = (
     "subnormals kept or flushed to zero: either moves a value by less than the smallest normal, "
     "which every operation whose result may be that small adds to its radius",
     "library functions (sqrt, acos, atan2, cos, sin) within the errors measured for the "
-    "backend and recorded in accuracy/data/libm_errors.json (accuracy.libm), on the CPU",
+    "backend and recorded in accuracy/data/libm_errors.json (accuracy.libm), on the CPU: the "
+    "measured worst case where the implementation is the one measured (numpy's version, the "
+    "loop its CPU dispatch picks, the C library; jaxlib's version: compared at run time by "
+    "libm.declared_ulps), every documented worst case plus one ulp where it is not",
     "the analysis's own centres (float64, or long double for the float64 format where the "
     "platform's is wider: ball.Model.centre) are evaluated in round to nearest, their library "
     "functions within 4 of their ulps (glibc's double and long double sqrt, acos, atan2, sin, cos "

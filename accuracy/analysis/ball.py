@@ -26,7 +26,7 @@ rounding and XLA's contraction alike. The relative error is taken in its sharp f
 |d (x^ op y^)| <= u_eff binade(|x^ op y^|) with binade(y) = 2^floor(log2 y) (``binade``). It does not cover a reassociation (no fast-math
 flags; ``accuracy.analysis.assumptions``). Library functions contribute their measured,
 declared error (``accuracy.libm``): |f^(x^) - f(x^)| <= D ulp(f(x^)) + floor, with
-ulp(y) = 2 u binade(|y|).
+ulp(y) = 2 u max(binade(|y|), tiny).
 
 Each new radius is the sum of the first-order terms and the products of radii (the
 second-order terms are kept, not dropped: |x^ y^ - m_x m_y| <= |m_x| r_y + |m_y| r_x +
@@ -79,14 +79,14 @@ def _up_own(x, scaled=False):
 
 
 def binade(x):
-    """2^floor(log2 x) for x >= 0 (float64; 0 for 0 and for subnormals, inf for inf and NaN):
+    """2^floor(log2 |x|) (float64; 0 for 0 and for subnormals, inf for inf and NaN):
     the rounding to nearest of any y with |y| <= x moves it by at most u binade(x), half an
     ulp of the binade |y| lies in (at a power of two, where the binade steps up, y is exact),
     and ulp(y) <= 2 u binade(x) - the sharp form of |fl(y) - y| <= u |y| (Higham, Accuracy and
     Stability, thm. 2.2 and its proof), which wastes up to a factor 2 below each power of
     two (cos(phi) just below 1: ulp = u, not 2u). Masks the significand's bits off."""
     b = np.asarray(x, np.float64)
-    return (b.view(np.uint64) & np.uint64(0xFFF0000000000000)).view(np.float64)
+    return (b.view(np.uint64) & np.uint64(0x7FF0000000000000)).view(np.float64)
 
 
 def _radius(x):
@@ -269,16 +269,20 @@ class Ball:
         # the value rounded is within r + c of m, and its rounding moves it by at most u times
         # the binade of its magnitude (``binade``; |m| (1 + u_c) + r rounded up in float64)
         uc = self.model.uc if rounded else 0.0
+        # an underflow (or a flush to zero) moves a value by less than the smallest normal,
+        # where |m| - r < tiny (taken wider, never narrower); an exact zero stays exact. The
+        # tests run on the centre in its own type: a long double centre below float64's
+        # range is not zero (its float64 cast would be)
+        low = am <= (r + tiny) * UP
+        nonzero = (am > 0) | (r > 0)
         am = am.astype(np.float64)      # rounded to nearest: within the UP margin
         rn = r + am * uc
         if u:
-            rn = _acc(rn, u * binade((am * (1.0 + uc) + r) * UP))
+            # (1 + u_c) rounds to 1 in float64: UP's margin covers the centre's rounding
+            rn = _acc(rn, u * binade((am + r) * UP))
         en = _acc(am * uc, e) if rounded else e + 0.0
-        # an underflow (or a flush to zero) moves a value by less than the smallest normal,
-        # where |m| - r < tiny (taken wider, never narrower); an exact zero stays exact
-        low = am <= (r + tiny) * UP
         if low.any():
-            rn = _acc(rn, np.where(low & ((am > 0) | (r > 0)), tiny, 0.0))
+            rn = _acc(rn, np.where(low & nonzero, tiny, 0.0))
         # the centre's subnormal spacing where it underflows (a power-of-two scaling is
         # exact above that)
         sub = np.abs(m) < self.model.tiny_c

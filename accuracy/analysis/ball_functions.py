@@ -3,7 +3,7 @@
 The library functions (sqrt, acos, cos, sin, atan2) propagate their argument's radii
 through the exact function and add its measured, declared error (``accuracy.libm``):
 
-    |f^(x^) - f(x^)| <= D ulp(f(x^)) + floor,   ulp(y) <= 2 u binade(|y|) <= 2 u |y|,
+    |f^(x^) - f(x^)| <= D ulp(f(x^)) + floor,   ulp(y) = 2 u max(binade(|y|), tiny),
 
 with the centre's own evaluation (in ``Model.centre``) on top. sqrt and acos are monotone, so the
 interval's end points bound them; sin and cos use |f(x + t) - f(x)| <= |f'(x)| |t| + t^2 / 2;
@@ -34,7 +34,10 @@ def _libm_round(b: Ball, m, r, e, function: str) -> Ball:
     # their type (glibc's double and long double acos, sin, cos, sqrt are within 1 or 2;
     # the margin covers the end-point evaluations too)
     c64 = 8 * b.model.uc * (am + r) + 1e-300
-    r = _up(r + 2 * b.model.u * ulps * binade((am + r + c64) * UP) + floor + c64)
+    # ulp(y) = 2u 2^max(floor(log2 |y|), emin) (the declared errors' unit): the binade of
+    # |f(x^)| <= |m| + r + c64, and the smallest normal's below it
+    ulp_hi = 2 * b.model.u * np.maximum(binade((am + r + c64) * UP), b.model.tiny)
+    r = _up(r + ulps * ulp_hi + floor + c64)
     return Ball(m, r, _up(e + c64), b.model)
 
 
