@@ -2,13 +2,15 @@
 
 For acos, atan2, cos, sin and sqrt, in float16, bfloat16, float32 and float64, on the
 numpy and jax backends, ``accuracy.libm.measure`` finds the worst error against mpmath
-(every input of float16 and bfloat16, every pair in atan2's domain; 2^20 seeded
-arguments in float32, 2^18 in float64), and ``accuracy.libm.declare`` adds the documented
+(every input of float16 and bfloat16, every pair in atan2's domain; every float32 for
+acos, cos and sin, by a float64 screen; 2^20 seeded arguments for float32 atan2 and sqrt,
+2^18 in float64), and ``accuracy.libm.declare`` adds the documented
 worst cases and the bound an analysis should use (``declared_ulps``,
 ``declared_abs_floor``). One record per (function, dtype, backend), with the machine and
 versions they were measured on. Run::
 
-    python experiments/measure_libm.py            # a few minutes on 2 cores
+    python experiments/measure_libm.py            # about an hour on 2 cores (the float32 screens)
+    python experiments/measure_libm.py --functions cos --dtypes float32 --merge    # one part
     python experiments/measure_libm.py --quick --out /tmp/libm.json    # seconds: a smoke test
 
 ``--quick`` samples every format and strides the atan2 grid: its records are not
@@ -47,10 +49,12 @@ class Config:
     exhaustive_16bit: bool = True      # False: sample float16 and bfloat16 too (quick)
     samples_16bit: int = 1 << 12
     grid_y_stride: int = 1             # atan2 in 16-bit formats: every y (1) or every n-th
+    exhaustive_float32: bool = True    # every float32 for libm.EXHAUSTIVE_FLOAT32 (minutes each)
     seed: int = 0
 
 
-QUICK = Config(samples_float32=1 << 12, samples_float64=1 << 10, exhaustive_16bit=False, grid_y_stride=64)
+QUICK = Config(samples_float32=1 << 12, samples_float64=1 << 10, exhaustive_16bit=False, grid_y_stride=64,
+               exhaustive_float32=False)
 
 
 def machine() -> dict:
@@ -88,7 +92,8 @@ def run(cfg: Config, log=print) -> dict:
                 samples = cfg.samples_16bit
             t = time.perf_counter()
             out = libm.measure_backends(fn, dt, cfg.backends, samples=samples, seed=cfg.seed,
-                                        grid_y_stride=cfg.grid_y_stride)
+                                        grid_y_stride=cfg.grid_y_stride,
+                                        exhaustive_float32=cfg.exhaustive_float32)
             for b in cfg.backends:
                 rec = libm.declare(out[b])
                 records.append(rec)

@@ -5,7 +5,9 @@
 - a fresh seeded sample, not the one the data was built from, never exceeds the declared
   bound (the "checked on inputs it was not tuned on" rule);
 - the exhaustive records counted every input of their domain;
-- the float64 screen of the atan2 grid finds the same worst case as mpmath on every pair.
+- the float64 screen of the atan2 grid finds the same worst case as mpmath on every pair,
+  and so does the float32 screen on windows of every argument;
+- a record's tight bound applies only to the implementation it was measured on.
 """
 
 import json
@@ -69,18 +71,94 @@ def test_declared_at_least_measured(data):
         # the floor covers what the subnormal class needs beyond the measured normal worst
         assert r["declared_abs_floor"] >= r["subnormal_excess"], key
         applied = [x["ulps"] for x in r["literature"] if x.get("applies", True)]
-        if applied:
+        if applied and not r["exhaustive"]:
             assert r["declared_ulps"] >= max(applied), key
         guaranteed = any(x.get("guarantee") for x in r["literature"])
         if not r["exhaustive"] and not guaranteed:
             assert r["declared_ulps"] >= r["max_ulps_normal"] + libm.SAMPLED_MARGIN, key
+        # another implementation (numpy dispatch, C library, jaxlib) gets every documented
+        # worst case and the sampling margin
+        # (every path: each documented worst case numpy or XLA may run, not only this one's)
+        every = max([x["ulps"] for x in libm.every_path(*key)], default=0.0)
+        assert every >= max([x["ulps"] for x in r["literature"]], default=0.0), key
+        floor = every if guaranteed else max(every, r["max_ulps_normal"]) + libm.SAMPLED_MARGIN
+        assert r["declared_ulps_elsewhere"] >= max(floor, r["declared_ulps"]), key
+        assert r["implementation"], key
         assert r["method"] and r["domain"] and r["n_inputs"] > 0, key
         assert r["max_abs_error"] >= 0 and math.isfinite(r["max_abs_error"]), key
 
 
 def test_exhaustive_where_promised(data):
     for r in data["records"]:
-        assert r["exhaustive"] == (r["dtype"] in libm.EXHAUSTIVE), (r["function"], r["dtype"], r["backend"])
+        promised = r["dtype"] in libm.EXHAUSTIVE or (r["dtype"] == "float32" and r["function"] in libm.EXHAUSTIVE_FLOAT32)
+        assert r["exhaustive"] == promised, (r["function"], r["dtype"], r["backend"])
+        if r["dtype"] == "float32" and promised:
+            # every float32 of the domain, -0 included: the patterns 0 .. bits(1.0) of each
+            # sign for [-1, 1], 0 .. bits(4.0) for [-4, 4]
+            n = {"acos": 2 * (0x3F800000 + 1), "cos": 2 * (0x40800000 + 1), "sin": 2 * (0x40800000 + 1)}[r["function"]]
+            assert r["n_inputs"] == n, (r["function"], r["backend"], r["n_inputs"])
+
+
+def test_declared_depends_on_the_implementation(monkeypatch):
+    """The measured implementation's bound here, the documented worst cases elsewhere."""
+    from accuracy.libm import _declared
+
+    rec = libm.record("cos", "float32", "numpy")
+    here = libm.declared_ulps("cos", "float32", "numpy")
+    same = rec["implementation"] == libm.implementation("cos", "float32", "numpy")
+    assert here == (rec["declared_ulps"] if same else rec["declared_ulps_elsewhere"])
+    monkeypatch.setattr(_declared, "_implementation", lambda *a: (("numpy", "another"),))
+    assert libm.declared_ulps("cos", "float32", "numpy") == rec["declared_ulps_elsewhere"]
+    monkeypatch.setattr(_declared, "_implementation", lambda *a: None)        # cannot be told
+    assert libm.declared_ulps("cos", "float32", "numpy") == rec["declared_ulps_elsewhere"]
+    # SVML's documented 4 ulps (numpy's AVX-512 loops) bound it on another CPU
+    assert rec["declared_ulps_elsewhere"] >= 4.0 + libm.SAMPLED_MARGIN
+
+
+@pytest.mark.parametrize("function", ["acos", "cos", "sin"])
+def test_jax_does_not_fuse_a_library_call(function):
+    """The exhaustive jax float32 records are of the function jitted alone, declared with no
+    margin for a fused last rounding: XLA calls these as opaque library functions, so the
+    function inside an expression (a multiply-add after it, a sum, an FMA with it as the
+    addend) is bitwise the function alone, on a fresh sample of its domain."""
+    import jax
+    import jax.numpy as jnp
+
+    rng = np.random.default_rng(FRESH_SEED)
+    f = libm.FUNCTIONS[function]
+    x = rng.uniform(f.args[0].lo, f.args[0].hi, 1 << 16).astype(np.float32)
+    y = rng.uniform(-2, 2, x.size).astype(np.float32)
+    g = getattr(jnp, f.ufunc)
+    alone = jax.jit(g)(x)                     # the function's value, rounded and stored
+    for rest in (lambda v, b: v * b + b, lambda v, b: v + b, lambda v, b: b * b + v):
+        fused = np.asarray(jax.jit(lambda a, b: rest(g(a), b))(x, y))
+        apart = np.asarray(jax.jit(rest)(alone, y))      # the same rest, the same contractions
+        assert np.array_equal(fused, apart), (function, int((fused != apart).sum()))
+
+
+@pytest.mark.parametrize("function,window", [("cos", (0.7, 0.70003)), ("acos", (-1.0, -0.99998)),
+                                             ("sin", (-3e-44, 2e-44)), ("acos", (1.1752e-38, 1.1756e-38))])
+def test_float32_screen_matches_mpmath(function, window):
+    """The float32 screen (every argument by bit pattern, the float64 function bracketing
+    the error, the candidates refined exactly) finds what evaluating every argument of a
+    window exactly finds: normal, subnormal and the subnormal excess."""
+    fmt = resolve("float32")
+    evs = [("numpy", "contiguous"), ("numpy", "strided"), ("jax", "jit")]
+    parts, meta = libm._bits_measure(function, fmt, evs, chunk=1 << 10, window=window)
+    f = libm.FUNCTIONS[function]
+    pats = np.concatenate([np.arange(a, b + 1, dtype=np.int64) for a, b in libm.grid._bit_ranges(*window)])
+    x = pats.astype(np.uint32).view(np.float32)
+    x = x[f.in_domain((x,), fmt) & (x >= window[0]) & (x <= window[1])]
+    assert meta["n_inputs"] == x.size > 10
+    ex_hi, ex_lo, ex = libm.exact(function, fmt, (x,))
+    for ev in evs:
+        direct = libm._summarize(f, fmt, (x,), libm.evaluate(function, fmt, ev[0], (x,), ev[1]), ex_hi, ex_lo, ex)
+        unrefined = (parts[ev]["unrefined_upper"] or {}).values()
+        for key in ("max_ulps_normal", "max_abs_error", "subnormal_max_ulps", "n_normal", "n_subnormal"):
+            got, want = parts[ev][key], direct[key]
+            # exact, or (ties past the cap) raised to the largest upper bound not refined
+            assert got == pytest.approx(want, rel=1e-12, abs=1e-300) or (got >= want and got in unrefined), (ev, key)
+        assert parts[ev]["subnormal_excess"] == pytest.approx(direct["subnormal_excess"], rel=1e-9, abs=1e-30)
 
 
 def _count_in_domain(rec, dtype):
@@ -139,8 +217,11 @@ def _fresh_check(function, dtype, rec_by_backend):
                 # only where the record says so, and only in the subnormal class
                 assert rec["not_covered"] and not (normal & ~finite).any(), (function, dtype, backend)
             where = (function, dtype, backend, layout)
-            assert ulps[normal & finite].max(initial=0) <= rec["declared_ulps"], where
-            bound = rec["declared_ulps"] * ulp + np.where(normal, 0.0, rec["declared_abs_floor"])
+            # what an analysis in this process uses: the measured implementation's bound if it
+            # runs here, the documented worst cases' otherwise
+            declared = libm.declared_ulps(function, dtype, backend)
+            assert ulps[normal & finite].max(initial=0) <= declared, where
+            bound = declared * ulp + np.where(normal, 0.0, rec["declared_abs_floor"])
             assert np.all(absolute[finite] <= bound[finite]), where
 
 
@@ -152,7 +233,8 @@ def test_fresh_sample_within_declared(function, dtype):
 
 
 def test_declared_lookup_and_errors():
-    assert libm.declared_ulps("acos", "float32", "jax") == libm.record("acos", "float32", "jax")["declared_ulps"]
+    rec = libm.record("acos", "float32", "jax")
+    assert libm.declared_ulps("acos", "float32", "jax") in (rec["declared_ulps"], rec["declared_ulps_elsewhere"])
     assert libm.declared_ulps("sqrt", np.float64, "numpy") >= 0.5
     assert libm.declared_abs_floor("sqrt", "float32", "numpy") == 0.0
     with pytest.raises(ValueError, match="function"):

@@ -35,7 +35,12 @@ How it is measured (``measure``):
   upper bound reaches the largest lower bound is then evaluated exactly with mpmath, and
   the assumption itself is checked with mpmath on those pairs and on 4096 random ones
   (``ScreenViolation`` otherwise). The worst pair is therefore found and its error exact;
-- float32 (2^20 arguments) and float64 (2^18): a seeded sample: half uniform over the
+- float32 acos, cos and sin (``EXHAUSTIVE_FLOAT32``): every float32 of the domain, by
+  bit pattern (2^31 arguments for acos, a little more for cos and sin), by the same screen
+  (``grid._bits_measure``): minutes a function. Where ties outnumber what is refined (cos
+  of the subnormals: all 1, each within 2^-16 ulp of it) the largest upper bound of the
+  unrefined ones stands in for the maximum if it is larger (``unrefined_upper``);
+- float32 atan2 and sqrt (2^20 arguments) and float64 (2^18): a seeded sample: half uniform over the
   bit patterns in the domain (every binade, subnormals included), a quarter uniform over
   the interval, a quarter in exhaustive windows of consecutive floats around the points
   where the functions are hard or the pipeline lives (acos near +-1, sin and cos near
@@ -46,25 +51,34 @@ How it is measured (``measure``):
   flushes the inputs of sqrt and atan2 to zero, and its float64 atan2 returns -pi for a
   subnormal y > 0 and x < 0.
 
-``declared_ulps`` is what an analysis should use: the measured worst of the normal class
+``declared_ulps`` is what an analysis should use, for the implementation measured
+(``implementation``: numpy's version, the loop its CPU dispatch picks for the ufunc and
+signature, the C library; jaxlib's version): where every input was measured, the
+measured worst of the normal class (jax float32: plus half an ulp, for a last rounding
+XLA may fuse into the next operation); where the format was sampled, the measured worst
 and the documented worst case of the implementation that ran (``literature``, cited),
-whichever is larger, plus 1 ulp where the format was sampled rather than exhausted
-(sampling cannot prove a worst case; one ulp covers the gap between sampled and exhaustive
-worst cases seen in the JAX tables), rounded up to 1/64; for sqrt, whose result IEEE 754
-specifies, the specified 0.5 where the measurement confirms it. ``declared_abs_floor`` is
+whichever is larger, plus 1 ulp (sampling cannot prove a worst case; one ulp covers the
+gap between sampled and exhaustive worst cases seen in the JAX tables); rounded up to
+1/64; for sqrt, whose result IEEE 754 specifies, the specified 0.5 where the measurement
+confirms it. A process that runs another implementation (another CPU dispatch, C
+library or jaxlib) gets ``declared_ulps_elsewhere``: the measured worst and every
+documented worst case, whichever is larger, plus 1 ulp. ``declared_abs_floor`` is
 0 unless the subnormal class exceeds ``max_ulps_normal`` ulp(exact) somewhere; then it is
 the largest such excess, rounded up to a power of two (valid for any D >= the measured
 worst). Arguments with a non-finite result are counted and named (``not_covered``).
 The package: ``_declared`` (the functions, the literature, the declared errors an
 analysis reads), ``sampling``, ``evaluate`` (as the pipeline calls them; exactly, in
-mpmath), ``errors`` (ulps, classes, summaries), ``grid`` (atan2 over every 16-bit pair),
+mpmath), ``errors`` (ulps, classes, summaries), ``grid`` (the exhaustive screens: atan2 over every
+16-bit pair, acos, cos and sin over every float32),
 ``measure`` (the whole measurement). The numbers are in ``accuracy/data/libm_errors.json``, written by
 ``experiments/measure_libm.py`` with the machine and versions they were measured on;
-they hold for that configuration (the numpy loops dispatch on the CPU's features).
+the tight bounds hold for that configuration (the numpy loops dispatch on the CPU's features),
+the ``elsewhere`` ones for any other.
 """
 
 from ._declared import (  # noqa: F401
-    FUNCTIONS, Argument, BACKENDS, DATA, DECLARED_STEP, EXHAUSTIVE, GLIBC_DOC, GLIBC_TABLE,
+    FUNCTIONS, Argument, BACKENDS, DATA, DECLARED_STEP, EXHAUSTIVE, EXHAUSTIVE_FLOAT32, SIMD_FLAGS,
+    GLIBC_DOC, GLIBC_TABLE, every_path, excess_precision_margin, implementation,
     IEEE_SQRT, JAX_DOC, JAX_TABLE, LAYOUTS, LibFunction, NUMPY_SINCOS_DOC, PI, SAMPLED_MARGIN,
     SAMPLES, SCREEN_CHECKS, SCREEN_REL, SVML_DOC, _CHUNK, _load, _round_up, declare,
     declared_abs_floor, declared_ulps, literature, record)
@@ -75,9 +89,10 @@ from .evaluate import _jitted, _mp_function, _padded_size, _strided, evaluate, e
 from .errors import (  # noqa: F401
     _arg_record, _in_abs_domain, _merge_layouts, _normal_class, _num, _point, _summarize,
     _ulp_value, errors, libm_agreement)
-from .grid import ScreenViolation, _Track, _grid_measure, _ulp_exp_of  # noqa: F401
+from . import grid  # noqa: F401
+from .grid import ScreenViolation, _Track, _bits_measure, _grid_measure, _screen, _ulp_exp_of  # noqa: F401
 from .measure import _evaluators, measure, measure_backends  # noqa: F401
 
 __all__ = ["FUNCTIONS", "BACKENDS", "DATA", "measure", "measure_backends", "declare", "declared_ulps",
            "declared_abs_floor", "record", "evaluate", "exact", "errors", "format_values", "sample",
-           "literature", "ScreenViolation"]
+           "literature", "ScreenViolation", "implementation"]

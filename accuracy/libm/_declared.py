@@ -18,8 +18,23 @@ BACKENDS = ("numpy", "jax")
 LAYOUTS = {"numpy": ("contiguous", "strided"), "jax": ("jit",)}
 SAMPLES = {"float32": 1 << 20, "float64": 1 << 18}
 EXHAUSTIVE = ("float16", "bfloat16")
+# one-argument functions measured over every float32 of their domain (by a float64 screen:
+# ``grid._bits_measure``); sqrt is correctly rounded by IEEE 754, so its sample only confirms it
+EXHAUSTIVE_FLOAT32 = ("acos", "cos", "sin")
+# jax computes the 16-bit formats in float32 and may keep an argument in float32 rather
+# than round it to the format (excess precision): the function's value at a float32 argument
+# rounded once to the format errs by 0.5 ulp plus float32's own error, < 2 ulps of float32,
+# which is 2^(p - 23) of the format's ulp. That much is added to jax's 16-bit measurements.
+# (XLA calls the float32 and float64 functions as opaque library calls, so it cannot fuse
+# their last rounding into the next operation: ``tests/test_libm.py`` checks that the
+# function inside a fused expression is the function alone.)
+def excess_precision_margin(precision: int, backend: str) -> float:
+    return 2.0 ** (precision - 23) if backend == "jax" and precision < 24 else 0.0
 SCREEN_REL = 2.0 ** -40        # assumed relative accuracy of the float64 screen (atan2 grid)
 SCREEN_CHECKS = 4096
+# the CPU flags that pick a library function's code (numpy's dispatch, glibc's ifuncs, XLA)
+SIMD_FLAGS = ("avx2", "fma", "f16c", "avx512f", "avx512bw", "avx512dq", "avx512vl", "avx512_fp16",
+              "avx512_bf16")
 DECLARED_STEP = 64             # declared_ulps rounded up to a multiple of 1/64
 SAMPLED_MARGIN = 1.0
 _CHUNK = 1 << 20
@@ -158,26 +173,114 @@ def literature(function: str, dtype: str, backend: str, numpy_is_libm: bool | No
     return out
 
 
+def every_path(function: str, dtype: str, backend: str) -> list:
+    """The documented worst cases of every implementation numpy or XLA may run for this
+    function and format on a CPU: what bounds it where the measured one does not run.
+    numpy: the C library's (glibc's table, composed with one rounding below float32), SVML's
+    4 ulps (AVX-512 loops, float16 ones included) and, for float32 sin and cos, numpy's own
+    SIMD code's 1.49; jax: the JAX accuracy table."""
+    fmt = resolve_dtype(dtype)
+    if function == "sqrt":
+        return [{"source": IEEE_SQRT, "ulps": 0.5}]
+    if backend == "jax":
+        return [{"source": JAX_DOC, "ulps": JAX_TABLE[fmt.name][function]}]
+    out = [{"source": SVML_DOC, "ulps": 4.0}]
+    if fmt.precision < 24:
+        k = GLIBC_TABLE["float"][function]
+        out.append({"source": GLIBC_DOC, "ulps": 0.5 + (k + 0.5) * 2.0 ** (fmt.precision - 24)})
+    else:
+        out.append({"source": GLIBC_DOC, "ulps": GLIBC_TABLE["double" if fmt.precision == 53 else "float"][function] + 0.5})
+    if function in ("sin", "cos") and fmt.precision == 24:
+        out.append({"source": NUMPY_SINCOS_DOC, "ulps": 1.49})
+    return out
+
+
 # -- the formats ------------------------------------------------------------------------
 
 
 def _round_up(x: float, step: int = DECLARED_STEP) -> float:
-    return math.ceil(x * step - 1e-9) / step
+    return math.ceil(x * step) / step            # x * step is exact (step a power of two)
+
+
+def implementation(function: str, dtype, backend: str) -> dict | None:
+    """What decides which code computes ``function`` in ``dtype`` on ``backend`` here, or None
+    where it cannot be told. numpy: its version, the loop its CPU dispatch picks for the
+    ufunc's signature (``numpy.lib.introspect.opt_func_info``: baseline, X86_V3 = AVX2,
+    X86_V4 = AVX-512, ...; "generic" where the ufunc has no dispatched loop for it), ml_dtypes'
+    version for bfloat16 (it calls the C library's float function), the C library (glibc
+    picks FMA or not by the CPU) and the CPU's SIMD flags; jax: jax's and jaxlib's versions,
+    the C library (XLA calls it for float32 and float64 sin, cos, acos), the CPU's SIMD flags,
+    XLA_FLAGS and JAX_PLATFORMS. A measurement's tight bound holds for the implementation it
+    was made on (``declared_ulps`` compares them)."""
+    key = _implementation(function, resolve_dtype(dtype).name, backend)
+    return None if key is None else dict(key)
+
+
+@functools.lru_cache(maxsize=None)
+def _implementation(function: str, dtype: str, backend: str) -> tuple | None:
+    import os
+    import platform
+
+    from ..bench import machine as probe          # the one place /proc/cpuinfo is read
+
+    flags = set(probe.cpu_flags())
+    common = (("libc", " ".join(platform.libc_ver())), ("machine", platform.machine()),
+              ("simd", " ".join(f for f in SIMD_FLAGS if f in flags)))
+    if backend == "jax":
+        import jax
+        import jaxlib
+
+        env = " ".join(f"{k}={os.environ.get(k, '')}" for k in ("XLA_FLAGS", "JAX_PLATFORMS"))
+        return (("jax", jax.__version__), ("jaxlib", jaxlib.__version__), *common, ("env", env))
+    # float16 is evaluated by its own loop ('e'); bfloat16 by ml_dtypes through float32 ('f')
+    sig = {"float16": "e", "bfloat16": "f", "float32": "f", "float64": "d"}[dtype]
+    ufunc = FUNCTIONS[function].ufunc
+    sig = sig * (FUNCTIONS[function].arity + 1)
+    try:
+        from numpy.lib.introspect import opt_func_info
+    except ImportError:             # numpy < 2.1: no per-loop dispatch report, so no telling
+        return None
+    loops = opt_func_info(func_name=f"^{ufunc}$").get(ufunc, {})
+    dispatch = loops.get(sig, {}).get("current", "generic")
+    extra = ()
+    if dtype == "bfloat16":
+        import ml_dtypes
+
+        extra = (("ml_dtypes", ml_dtypes.__version__),)
+    return (("numpy", np.__version__), ("dispatch", dispatch), *extra, *common)
 
 
 def declare(rec: dict) -> dict:
-    """Add ``literature``, ``declared_ulps``, ``declared_abs_floor`` and the reason."""
+    """Add ``literature``, ``declared_ulps`` (for the implementation measured),
+    ``declared_ulps_elsewhere`` (for any other), ``declared_abs_floor`` and the reasons.
+
+    Exhaustive (every input of the domain): the measured worst case is the bound for the
+    implementation it was measured on (jax 16-bit: plus ``excess_precision_margin``);
+    documented worst cases bound the others. Sampled: max(measured, the documented worst cases that
+    apply) + ``SAMPLED_MARGIN``. Elsewhere (another numpy dispatch, C library or jaxlib):
+    max(measured, every documented worst case) + ``SAMPLED_MARGIN``."""
     lit = literature(rec["function"], rec["dtype"], rec["backend"], rec.get("numpy_equals_glibc") == 1.0)
     applied = [x["ulps"] for x in lit if x.get("applies", True)]
     lit_max = max(applied) if applied else 0.0
+    lit_all = max([x["ulps"] for x in every_path(rec["function"], rec["dtype"], rec["backend"])], default=0.0)
     measured = rec["max_ulps_normal"]
     guaranteed = [x["ulps"] for x in lit if x.get("guarantee") and x["ulps"] >= measured]
+    fmt = resolve_dtype(rec["dtype"])
+    elsewhere = _round_up(max(measured, lit_all) + SAMPLED_MARGIN)
     if guaranteed:
         # a bound the standard requires (IEEE 754's correctly rounded square root), and the
         # measurement agrees: no sampling margin
-        declared = _round_up(min(guaranteed))
+        declared = elsewhere = _round_up(min(guaranteed))
         reason = (f"the bound IEEE 754 requires ({min(guaranteed):g}), which the measured worst "
                   f"{measured:.4g} confirms; no margin for sampling, since the result is specified")
+    elif rec["exhaustive"]:
+        margin = excess_precision_margin(fmt.precision, rec["backend"])
+        declared = _round_up(measured + margin)
+        reason = (f"measured {measured:.4g} over every input of the domain"
+                  + (f" + {margin:g} ulp (XLA may keep a float32 argument unrounded)" if margin else "")
+                  + f", rounded up to 1/{DECLARED_STEP}; for this implementation only "
+                  f"({rec.get('implementation')}); elsewhere max(measured, documented {lit_all:.4g}) + "
+                  f"{SAMPLED_MARGIN:g} = {elsewhere:g}")
     else:
         margin = 0.0 if rec["exhaustive"] else SAMPLED_MARGIN
         declared = _round_up(max(measured, lit_max) + margin)
@@ -203,6 +306,7 @@ def declare(rec: dict) -> dict:
     out["not_covered"] = not_covered
     out["literature"] = lit
     out["declared_ulps"] = declared
+    out["declared_ulps_elsewhere"] = max(elsewhere, declared)
     out["declared_abs_floor"] = floor
     out["declared_reason"] = reason
     out["bound"] = ("|computed - exact| <= declared_ulps ulp(exact) where every argument and the exact "
@@ -237,8 +341,16 @@ def record(function: str, dtype, backend: str) -> dict:
 
 def declared_ulps(function: str, dtype, backend: str) -> float:
     """The error bound an analysis should use for the library's ``function``, in ulps of
-    the exact value (with ``declared_abs_floor``): measured, documented, with margin."""
-    return float(record(function, dtype, backend)["declared_ulps"])
+    the exact value (with ``declared_abs_floor``): measured, documented, with margin.
+
+    The measured implementation's bound where this process runs the same one
+    (``implementation``: numpy's dispatch, the C library, jaxlib), else the record's
+    ``declared_ulps_elsewhere``, which the documented worst cases bound."""
+    rec = record(function, dtype, backend)
+    measured_on = rec.get("implementation")
+    if measured_on is not None and measured_on == implementation(function, dtype, backend):
+        return float(rec["declared_ulps"])
+    return float(rec.get("declared_ulps_elsewhere", rec["declared_ulps"]))
 
 
 def declared_abs_floor(function: str, dtype, backend: str) -> float:

@@ -1,4 +1,5 @@
-"""atan2 over every pair of a 16-bit format: a float64 screen, exact evaluation of the pairs it cannot decide."""
+"""Exhaustive measurements by a float64 screen and exact evaluation of the arguments it cannot
+decide: atan2 over every pair of a 16-bit format, a one-argument function over every float32."""
 
 from __future__ import annotations
 
@@ -22,12 +23,26 @@ def _ulp_exp_of(v, fmt):
 
 
 class _Track:
-    """Candidates for the maximum of a quantity known within [lower, upper] per pair."""
+    """Candidates for the maximum of a quantity known within [lower, upper] per argument.
 
-    def __init__(self):
+    At most ``cap`` candidates are kept (the largest uppers): the rest are dropped with the
+    largest upper among them remembered (``dropped``), so that the maximum is still bounded
+    where ties are many (cos of the subnormals, every one 1 within 2^-16 ulp)."""
+
+    def __init__(self, cap: int = 20_000):
         self.best_lower = -1.0
         self.idx = []
         self.upper = []
+        self.cap = cap
+        self.dropped = -1.0
+
+    def _trim(self, idx, up):
+        if idx.size <= self.cap:
+            return idx, up
+        order = np.argsort(up)[::-1]
+        self.dropped = max(self.dropped, float(up[order[self.cap]]))
+        keep = order[:self.cap]
+        return idx[keep], up[keep]
 
     def add(self, lower, upper, mask, flat_index):
         if not mask.any():
@@ -35,48 +50,59 @@ class _Track:
         lo = np.where(mask, lower, -1.0)
         self.best_lower = max(self.best_lower, float(lo.max()))
         keep = mask & (upper >= self.best_lower)
-        self.idx.append(flat_index[keep])
-        self.upper.append(upper[keep])
+        idx, up = self._trim(flat_index[keep], upper[keep])
+        self.idx.append(idx)
+        self.upper.append(up)
+        if sum(i.size for i in self.idx) > 4 * self.cap:
+            self.idx, self.upper = map(lambda x: [x], self._trim(*self._pool()))
+
+    def _pool(self):
+        idx, up = np.concatenate(self.idx), np.concatenate(self.upper)
+        keep = up >= self.best_lower
+        return idx[keep], up[keep]
 
     def candidates(self):
         if not self.idx:
             return np.zeros(0, np.int64)
-        idx, up = np.concatenate(self.idx), np.concatenate(self.upper)
-        return idx[up >= self.best_lower]
+        idx, _ = self._trim(*self._pool())
+        return idx
 
 
-def _grid_measure(fmt, evaluators, y_stride=1, seed=0):
-    """Every pair (y, x) of the 16-bit format in atan2's domain (y rows with ``y_stride``),
-    screened with float64 arctan2 and the candidates evaluated exactly."""
-    f = FUNCTIONS["atan2"]
-    ay, ax = f.args
-    yv = format_values(fmt, ay.lo, ay.hi, negative_zero=False)[::y_stride]
-    xv = format_values(fmt, ax.lo, ax.hi)
-    x64 = xv.astype(np.float64)
-    nx = xv.size
-    rows = max(1, (1 << 22) // nx)
+def _screen(function, fmt, evaluators, chunks, lookup, checks):
+    """The worst errors of ``function`` over every argument ``chunks`` yields, screened.
+
+    ``chunks`` yields (args, flat): arguments of the format in the domain and an int64 index
+    of each that ``lookup(flat) -> args`` inverts; ``checks``: indices of random arguments
+    whose exact values check the screen. Every argument is compared with the float64
+    numpy function (assumed within ``SCREEN_REL`` relative of the exact value, and checked
+    on every argument refined): that brackets its error in [lower, upper]; the arguments
+    whose upper bound reaches the best lower bound (per class: ulps of normal and
+    subnormal arguments, absolute error) are evaluated exactly with mpmath, and their
+    summary is the record's. Where a class's ties outnumber ``_Track.cap``, the largest
+    upper bound of those not refined is kept (``unrefined_upper``) and the record's maximum
+    is raised to it if it is larger."""
+    f = FUNCTIONS[function]
+    ref_fn = getattr(np, f.ufunc)
     tracks = {ev: {k: _Track() for k in ("ulps_n", "ulps_s", "abs", "abs_s")} for ev in evaluators}
     nonfinite = {ev: [0, 0, []] for ev in evaluators}     # count, in the normal class, first examples
     subnormal_stash = {ev: [] for ev in evaluators}         # the subnormal class's screen bounds
     tiny = _tiny(fmt)
     slack = 1 + 2.0 ** -50
     n_sub = n_in = 0
-    for r0 in range(0, yv.size, rows):
-        yr = yv[r0:r0 + rows]
-        y2 = np.repeat(yr, nx)
-        x2 = np.tile(xv, yr.size)
-        flat = (np.arange(r0, r0 + yr.size, dtype=np.int64)[:, None] * nx + np.arange(nx)).ravel()
-        keep = f.in_domain((y2, x2), fmt)
-        if not keep.any():
+    for args, flat in chunks:
+        if not flat.size:
             continue
-        y2, x2, flat = y2[keep], x2[keep], flat[keep]
         n_in += int(flat.size)
-        y64, xx64 = y2.astype(np.float64), x2.astype(np.float64)
-        ref = np.arctan2(y64, xx64)
+        a64 = [a.astype(np.float64) for a in args]
+        with np.errstate(all="ignore"):
+            ref = ref_fn(*a64)
         ar = np.abs(ref)
-        delta = ar * SCREEN_REL
+        # |ref - exact| <= SCREEN_REL |exact| <= SCREEN_REL |ref| / (1 - SCREEN_REL), rounded up
+        delta = ar * (SCREEN_REL * (1 + 2.0 ** -30))
         ue_lo, ue_hi = _ulp_exp_of(ar - delta, fmt), _ulp_exp_of(ar + delta, fmt)
-        args_ok = ((y64 == 0) | (y64 >= tiny)) & ((xx64 == 0) | (np.abs(xx64) >= tiny))
+        args_ok = np.ones(ar.size, bool)
+        for a in a64:
+            args_ok &= (a == 0) | (np.abs(a) >= tiny)
         maybe_sub = (ar - delta < tiny) & (ar != 0)
         maybe_norm = ar + delta >= tiny
         sub = ~args_ok | maybe_sub
@@ -85,7 +111,7 @@ def _grid_measure(fmt, evaluators, y_stride=1, seed=0):
         everything = np.ones(ar.size, bool)
         seen = {}
         for ev in evaluators:
-            c = evaluate("atan2", fmt, ev[0], (y2, x2), ev[1]).astype(np.float64)
+            c = evaluate(function, fmt, ev[0], args, ev[1]).astype(np.float64)
             key = c.tobytes()
             if key not in seen:
                 d = np.abs(c - ref)
@@ -110,27 +136,24 @@ def _grid_measure(fmt, evaluators, y_stride=1, seed=0):
             t["ulps_s"].add(lower_u, upper_u, sub & fin, flat)
             t["abs"].add(lower_a, upper_a, everything & fin, flat)
             t["abs_s"].add(lower_a, upper_a, sub & fin, flat)
-    # refine: every candidate of every track, and random pairs to check the screen
-    rng = np.random.default_rng([seed, 7919])
-    checks = rng.integers(0, yv.size * nx, 8 * SCREEN_CHECKS)
-    checks = checks[f.in_domain((yv[checks // nx], xv[checks % nx]), fmt)][:SCREEN_CHECKS]
     cand = np.unique(np.concatenate([t.candidates() for tr in tracks.values() for t in tr.values()]
-                                    + [checks]
+                                    + [np.asarray(checks, np.int64)]
                                     + [np.asarray(nf[2][:1], np.int64) for nf in nonfinite.values()]))
     worst_gap = [0.0]
 
     def refine(flats):
         if flats.size > 200_000:
-            raise RuntimeError(f"atan2 grid: {flats.size} candidates to refine; too many ties")
-        args = (yv[flats // nx], xv[flats % nx])
-        ex_hi, ex_lo, ex = exact("atan2", fmt, args)
-        ref = np.arctan2(args[0].astype(np.float64), args[1].astype(np.float64))
+            raise RuntimeError(f"{function} screen: {flats.size} candidates to refine; too many ties")
+        args = lookup(flats)
+        ex_hi, ex_lo, ex = exact(function, fmt, args)
+        with np.errstate(all="ignore"):
+            ref = ref_fn(*(a.astype(np.float64) for a in args))
         e_val = np.ldexp(ex_hi, ex) + np.ldexp(ex_lo, ex)
         gap = np.abs(ref - e_val)
         limit = np.abs(e_val) * SCREEN_REL
         if np.any(gap > limit):
             i = int(np.argmax(gap - limit))
-            raise ScreenViolation(f"float64 arctan2 off by {gap[i]:.3g} at y={args[0][i]!r}, x={args[1][i]!r}")
+            raise ScreenViolation(f"float64 {f.ufunc} off by {gap[i]:.3g} at {[float(a[i]) for a in args]!r}")
         rel = np.where(e_val != 0, gap / np.where(e_val != 0, np.abs(e_val), 1.0), 0.0)
         worst_gap[0] = max(worst_gap[0], float(rel.max(initial=0.0)))
         return args, ex_hi, ex_lo, ex
@@ -139,37 +162,127 @@ def _grid_measure(fmt, evaluators, y_stride=1, seed=0):
     n_refined = int(cand.size)
     summaries = {}
     for ev in evaluators:
-        c = evaluate("atan2", fmt, ev[0], args, ev[1])
-        summaries[ev] = _summarize(f, fmt, args, c, ex_hi, ex_lo, ex)
-        # the class sizes of the whole grid (by the screen's value; the refined pairs decide the maxima)
-        summaries[ev]["n_normal"] = int(n_in - n_sub)
-        summaries[ev]["n_subnormal"] = int(n_sub)
-        summaries[ev]["n_nonfinite"], summaries[ev]["n_nonfinite_normal"] = nonfinite[ev][0], nonfinite[ev][1]
+        c = evaluate(function, fmt, ev[0], args, ev[1])
+        summaries[ev] = s = _summarize(f, fmt, args, c, ex_hi, ex_lo, ex)
+        # the class sizes of the whole domain (by the screen's value; the refined arguments
+        # decide the maxima)
+        s["n_normal"] = int(n_in - n_sub)
+        s["n_subnormal"] = int(n_sub)
+        s["n_nonfinite"], s["n_nonfinite_normal"] = nonfinite[ev][0], nonfinite[ev][1]
+        t = tracks[ev]
+        unrefined = {"ulps_n": t["ulps_n"].dropped, "abs": t["abs"].dropped}
+        s["unrefined_upper"] = {k: v for k, v in unrefined.items() if v >= 0} or None
+        if t["ulps_n"].dropped > s["max_ulps_normal"]:
+            s["max_ulps_normal"] = t["ulps_n"].dropped
+            s["max_ulps"] = max(s["max_ulps"], t["ulps_n"].dropped)
+        if t["abs"].dropped > s["max_abs_error"]:
+            s["max_abs_error"] = t["abs"].dropped
         # the subnormal class's excess over max_ulps_normal ulp(exact), now that it is known
         parts = subnormal_stash[ev]
         if not parts or not sum(p[4].size for p in parts):
             continue
         lo_a, up_a, uel, ueh, fl = (np.concatenate([p[i] for p in parts]) for i in range(5))
-        m = summaries[ev]["max_ulps_normal"]
+        m = s["max_ulps_normal"]
         up_x = up_a - m * np.ldexp(1.0, uel)
         lo_x = lo_a - m * np.ldexp(1.0, ueh)
         best = float(lo_x.max())
         pick = np.unique(fl[(up_x >= best) & (up_x > 0)])
         if pick.size == 0:
-            summaries[ev]["subnormal_excess"], summaries[ev]["at_excess"] = 0.0, None
+            s["subnormal_excess"], s["at_excess"] = 0.0, None
             continue
         a2, h2, l2, e2 = refine(pick)
         n_refined += int(pick.size)
-        c2 = evaluate("atan2", fmt, ev[0], a2, ev[1])
+        c2 = evaluate(function, fmt, ev[0], a2, ev[1])
         ulps2, abs2 = errors(c2, h2, l2, e2, fmt)
         excess = abs2 - m * _ulp_value(h2, e2, fmt)
         j = int(np.argmax(excess))
-        summaries[ev]["subnormal_excess"] = max(0.0, float(excess[j]))
-        summaries[ev]["at_excess"] = (_point(f, a2, j, c2, h2, l2, e2, fmt, ulps2, abs2)
-                                      if excess[j] > 0 else None)
-    screen_worst = worst_gap[0]
-    meta = {"n_inputs": int(n_in), "n_y": int(yv.size), "n_x": int(nx), "n_refined": n_refined,
-            "screen_worst_relative": screen_worst}
+        s["subnormal_excess"] = max(0.0, float(excess[j]))
+        s["at_excess"] = _point(f, a2, j, c2, h2, l2, e2, fmt, ulps2, abs2) if excess[j] > 0 else None
+    meta = {"n_inputs": int(n_in), "n_refined": n_refined, "screen_worst_relative": worst_gap[0]}
+    return summaries, meta
+
+
+def _grid_measure(fmt, evaluators, y_stride=1, seed=0):
+    """Every pair (y, x) of the 16-bit format in atan2's domain (y rows with ``y_stride``),
+    screened with float64 arctan2 and the candidates evaluated exactly (``_screen``)."""
+    f = FUNCTIONS["atan2"]
+    ay, ax = f.args
+    yv = format_values(fmt, ay.lo, ay.hi, negative_zero=False)[::y_stride]
+    xv = format_values(fmt, ax.lo, ax.hi)
+    nx = xv.size
+    rows = max(1, (1 << 22) // nx)
+
+    def chunks():
+        for r0 in range(0, yv.size, rows):
+            yr = yv[r0:r0 + rows]
+            y2, x2 = np.repeat(yr, nx), np.tile(xv, yr.size)
+            flat = (np.arange(r0, r0 + yr.size, dtype=np.int64)[:, None] * nx + np.arange(nx)).ravel()
+            keep = f.in_domain((y2, x2), fmt)
+            yield (y2[keep], x2[keep]), flat[keep]
+
+    def lookup(flats):
+        return yv[flats // nx], xv[flats % nx]
+
+    rng = np.random.default_rng([seed, 7919])
+    checks = rng.integers(0, yv.size * nx, 8 * SCREEN_CHECKS)
+    checks = checks[f.in_domain(lookup(checks), fmt)][:SCREEN_CHECKS]
+    summaries, meta = _screen("atan2", fmt, evaluators, chunks(), lookup, checks)
+    meta.update(n_y=int(yv.size), n_x=int(nx))
+    return summaries, meta
+
+
+def _bit_ranges(lo: float, hi: float):
+    """[(first, last)] bit patterns (inclusive) covering the float32 values in [lo, hi]
+    (a superset at the ends, which the domain's own test trims): the non-negative values,
+    then the negative ones, each in pattern order."""
+    def up(x):                               # the smallest float32 >= x >= 0, as its pattern
+        y = np.float32(x)
+        if float(y) < x:
+            y = np.nextafter(y, np.float32(np.inf))
+        return int(y.view(np.uint32))
+
+    def down(x):                             # the largest float32 <= x (x >= 0), as its pattern
+        y = np.float32(x)
+        if float(y) > x:
+            y = np.nextafter(y, np.float32(0))
+        return int(y.view(np.uint32))
+    out = []
+    if hi >= 0:
+        out.append((down(max(lo, 0.0)), up(hi)))
+    if lo <= 0:
+        out.append((0x80000000 | down(max(-hi, 0.0)), 0x80000000 | up(-lo)))
+    return out
+
+
+def _bits_measure(function, fmt, evaluators, seed=0, chunk=1 << 22, window=None):
+    """Every float32 argument of a one-argument function's domain, by bit pattern: the
+    exhaustive measurement ``_screen`` makes affordable (2^31 arguments or so).
+    ``window=(lo, hi)`` narrows the domain (the tests check the screen on one)."""
+    f = FUNCTIONS[function]
+    (arg,) = f.args
+    lo, hi = (arg.lo, arg.hi) if window is None else (max(arg.lo, window[0]), min(arg.hi, window[1]))
+    ranges = _bit_ranges(lo, hi)
+
+    def lookup(flats):
+        return (np.asarray(flats, np.int64).astype(np.uint32).view(np.float32),)
+
+    def chunks():
+        for first, last in ranges:
+            for start in range(first, last + 1, chunk):
+                flat = np.arange(start, min(start + chunk, last + 1), dtype=np.int64)
+                (x,) = lookup(flat)
+                with np.errstate(invalid="ignore"):
+                    keep = f.in_domain((x,), fmt) & (x >= lo) & (x <= hi)
+                yield (x[keep],), flat[keep]
+
+    rng = np.random.default_rng([seed, 7919])
+    checks = np.concatenate([rng.integers(a, b + 1, SCREEN_CHECKS) for a, b in ranges])
+    checks = checks[rng.permutation(checks.size)]          # both signs among those kept
+    (xc,) = lookup(checks)
+    with np.errstate(invalid="ignore"):
+        checks = checks[f.in_domain((xc,), fmt) & (xc >= lo) & (xc <= hi)][:SCREEN_CHECKS]
+    summaries, meta = _screen(function, fmt, evaluators, chunks(), lookup, checks)
+    meta.update(ranges=[[hex(a), hex(b)] for a, b in ranges])
     return summaries, meta
 
 

@@ -8,11 +8,12 @@ import numpy as np
 
 from .. import truth
 from ..dtypes import resolve as resolve_dtype
-from ._declared import BACKENDS, EXHAUSTIVE, FUNCTIONS, LAYOUTS, SAMPLES, SCREEN_CHECKS
+from ._declared import (BACKENDS, EXHAUSTIVE, EXHAUSTIVE_FLOAT32, FUNCTIONS, LAYOUTS, SAMPLES, SCREEN_CHECKS,
+                        implementation)
 from .sampling import format_values, sample
 from .evaluate import evaluate, exact
 from .errors import _merge_layouts, _summarize, libm_agreement
-from .grid import _grid_measure
+from .grid import _bits_measure, _grid_measure
 
 
 def _evaluators(backends):
@@ -20,8 +21,10 @@ def _evaluators(backends):
 
 
 def measure_backends(function: str, dtype, backends=BACKENDS, *, samples: int | None = None,
-                     seed: int = 0, grid_y_stride: int = 1) -> dict:
-    """``measure`` for several backends at once (they share the exact values)."""
+                     seed: int = 0, grid_y_stride: int = 1, exhaustive_float32: bool = False) -> dict:
+    """``measure`` for several backends at once (they share the exact values).
+    ``exhaustive_float32``: every float32 argument for ``EXHAUSTIVE_FLOAT32`` (minutes each)
+    instead of the sample."""
     if function not in FUNCTIONS:
         raise ValueError(f"function: unknown function {function!r}; valid: {', '.join(FUNCTIONS)}")
     fmt = resolve_dtype(dtype)
@@ -34,7 +37,16 @@ def measure_backends(function: str, dtype, backends=BACKENDS, *, samples: int | 
     exhaustive = samples is None and fmt.name in EXHAUSTIVE
     prec = truth.default_precision(fmt)
     extra = {}
-    if exhaustive and f.arity == 2:
+    if exhaustive_float32 and fmt.name == "float32" and function in EXHAUSTIVE_FLOAT32:
+        parts, meta = _bits_measure(function, fmt, evs, seed=seed)
+        exhaustive, n_inputs = True, meta["n_inputs"]
+        how = (f"every float32 in the domain ({n_inputs} values, by bit pattern); float64 numpy.{f.ufunc} "
+               f"screened every one (assumed within 2^-40 relative, checked: worst "
+               f"{meta['screen_worst_relative']:.3g}); {meta['n_refined']} arguments (every one that could "
+               f"be a worst case, and {SCREEN_CHECKS} random ones) were evaluated exactly with mpmath at {prec} bits")
+        extra["screen"] = meta
+        agreement_args = None
+    elif exhaustive and f.arity == 2:
         parts, meta = _grid_measure(fmt, evs, y_stride=grid_y_stride, seed=seed)
         exhaustive = grid_y_stride == 1
         n_inputs = meta["n_inputs"]
@@ -72,18 +84,22 @@ def measure_backends(function: str, dtype, backends=BACKENDS, *, samples: int | 
                "called_in": f.called_in,
                "domain": f.describe_domain(), "abs_domain": f"|argument| <= {f.abs_hi:g}",
                "exhaustive": bool(exhaustive), "n_inputs": int(n_inputs), "method": how,
-               "seed": None if exhaustive else seed, "truth_prec": prec, "seconds": round(seconds, 2)}
+               "seed": None if exhaustive else seed, "truth_prec": prec, "seconds": round(seconds, 2),
+               "implementation": implementation(function, fmt, b)}
         rec.update(s)
         rec.update(extra)
         if b == "numpy":
             if agreement_args is not None:
                 a, comp = agreement_args
                 rec["numpy_equals_glibc"] = libm_agreement(function, fmt, a, comp[("numpy", "contiguous")])
-            else:
+            elif fmt.bits == 16:
                 rng = np.random.default_rng([seed, 31])
                 fa = FUNCTIONS[function].args
                 vals = [format_values(fmt, x.lo, x.hi, negative_zero=x.negative_zero) for x in fa]
                 a = tuple(v[rng.integers(0, v.size, 2000)] for v in vals)
+                rec["numpy_equals_glibc"] = libm_agreement(function, fmt, a, evaluate(function, fmt, "numpy", a))
+            else:
+                a, _ = sample(function, fmt, 2000, seed + 31)
                 rec["numpy_equals_glibc"] = libm_agreement(function, fmt, a, evaluate(function, fmt, "numpy", a))
         out[b] = rec
     return out
