@@ -282,10 +282,35 @@ MODEL_ZERO = 2.0 ** -96     # a model error under this is 0 (the truths run at >
 ERRORS = ("model", "rounding", "total")
 
 
+SCANLINE_KEYS = ["light_method", "method", "dtype", "projection", "theta", "lam", "k", "scanline", "beta",
+                 "depth_ratio"]
+
+
+def model_where_run(table: pd.DataFrame) -> pd.DataFrame:
+    """The "model" rows of the scanlines that no arithmetic refused, relabelled "model_run".
+
+    A refused scanline (``point_light.shade`` raised: incremental-newton where |P - X|^2 grows
+    by 3x or more between neighbouring pixels, a non-finite intermediate) still has an exact
+    model, computed in mpmath, and there it may be meaningless (Newton's iteration diverges
+    in exact arithmetic: 1e111 under strong perspective); the largest model error of a
+    method and its laws are of the scanlines it shades."""
+    model = table[table.metric == "model"]
+    ref = table[(table.metric == "refused") & (table.value > 0)]
+    if not len(ref):
+        return model.assign(metric="model_run")
+    keys = [c for c in SCANLINE_KEYS if c in table.columns]
+    gone = ref[keys].drop_duplicates().assign(_gone=True)
+    m = model.merge(gone, on=keys, how="left")
+    out = m[m["_gone"].isna()].drop(columns="_gone")
+    return out.assign(metric="model_run")
+
+
 def summarize(table: pd.DataFrame) -> pd.DataFrame:
     """Per (light method, method, dtype, arithmetic, projection, theta, lambda, k, metric):
-    the max over scanlines, in intensity units, u and grey levels."""
+    the max over scanlines, in intensity units, u and grey levels; "model_run" is "model"
+    over the scanlines the method shaded (``model_where_run``)."""
     keys = ["light_method", "method", "dtype", "arithmetic", "projection", "theta", "lam", "k", "metric"]
+    table = pd.concat([table, model_where_run(table)], ignore_index=True)
     g = table.groupby(keys, sort=True)
     s = g[["value", "value_u", "value_grey"]].max().reset_index()
     s["scanlines"] = g["scanline"].nunique().values
@@ -332,10 +357,11 @@ def exponents(table: pd.DataFrame) -> pd.DataFrame:
     lambda <= LAW_LAMBDA_MAX at each k, and q of ~ k^q at each lambda (k >= 4), with 95%
     bootstrap intervals over scanlines (``_report.fit_exponent``, the drift study's fit);
     points with a model error under MODEL_ZERO are left out, and a method whose model
-    error is under it everywhere is marked ``exact``."""
+    error is under it everywhere is marked ``exact``; so are the scanlines the method refused
+    (``model_where_run``)."""
     from ._report import fit_exponent
 
-    t = table[table.metric == "model"]
+    t = model_where_run(table)
     out = []
     for (lm, m, dt, proj), g in t.groupby(["light_method", "method", "dtype", "projection"], sort=True):
         for axis, other, sel in (("lam", "k", g[g.lam <= LAW_LAMBDA_MAX]), ("k", "lam", g[g.k >= 4])):

@@ -276,8 +276,12 @@ def extends(summ, cost, expo) -> str:
                                             "square root or division")):
         if lm in c.index and lm in m.index:
             r = c.loc[lm]
+            run = summ[(summ.metric == "model_run") & (summ.method == MAIN) & (summ.light_method == lm)]
+            refused = summ[(summ.metric == "refused") & (summ.method == MAIN) & (summ.light_method == lm)]
+            share = f"; it refused {float((refused.value > 0).mean()):.0%} of the grid's cases" if len(refused) and (refused.value > 0).any() else ""
             lines.append(f"- `{lm}`: {text} ({fmt_num(r['mul'])} mul, {fmt_num(r['add'])} add a pixel); "
-                         f"largest model error over the grid {fmt_num(m[lm])}.")
+                         f"largest model error over the scanlines it shades {fmt_num(run.value.max() if len(run) else m[lm])}"
+                         f"{share}.")
     dt, kmax = law_format(expo), int(summ.k.max())
     rows = law_rows(expo, kmax, float(summ.lam.min())) if len(expo) else expo
     orders = {}
