@@ -1,6 +1,6 @@
 """The point-light study's report: its tables under results/, its figures, paper/point_light.md.
 
-Rendering only: every number comes from the study's table (``point_light.summarize``,
+Rendering only: every number comes from the study's table (``point_light_tables.summarize``,
 ``exponents``, ``limits``, ``affine_table``, and the per-pixel costs its rows carry,
 counted from the jaxpr), so nothing here changes a value (the code hash leaves it out, as
 it leaves out the part of ``point_light.py`` below its report marker).
