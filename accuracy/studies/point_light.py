@@ -41,11 +41,10 @@ from ..samples import sphere
 from ..sweep.cache import key as truth_key
 from ..sweep.grid import Block, Grid
 from ._measure import abs_err, truth_prec
-from .point_light_tables import GREY
+from .point_light_tables import DEPTH_RATIO, GREY  # zb / za under perspective; one grey level
 
 NAME = "point-light"
 BETA_RANGE = (float(np.pi) / 6, 5 * float(np.pi) / 6)     # light direction against the span
-DEPTH_RATIO = (1.0 / 3.0, 3.0)                            # zb / za under perspective
 # the full grid's strong-perspective scanlines (zb / za fixed, beyond DEPTH_RATIO): F0 + s F1
 # cancels as zb / za grows (paper/math.md sec. 6.3), so incremental loses accuracy there.
 # float16 stops at 10: from zb / za ~ 30 the incremental methods' |F|^2 is not finite in it
@@ -280,8 +279,9 @@ FIGURES = ("point_light_model_error", "point_light_total_error", "point_light_af
 
 # the tables the report is made of (summary, laws, limits, the affine shortcut) are
 # point_light_tables', importable from here
-from .point_light_tables import (ERRORS, INTERPOLATES_L, LAW_LAMBDA_MAX, MODEL_ZERO, SCANLINE_KEYS,  # noqa: E402,F401
-                                 affine_table, declared_order, exponents, limits, model_where_run, summarize)
+from .point_light_tables import (ERRORS, INTERPOLATES_L, LAW_LAMBDA_MAX, MODEL_ZERO, SCANLINE_KEYS, STRONG,  # noqa: E402,F401
+                                 affine_table, declared_order, depth_classes, exponents, limits, model_where_run,
+                                 summarize)
 
 # the report itself (tables, figures, paper/point_light.md) is rendered in point_light_report
 from .point_light_report import report  # noqa: E402,F401

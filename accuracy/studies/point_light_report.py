@@ -12,10 +12,11 @@ import pandas as pd
 
 from .. import point_light as pl
 from .point_light import (BETA_RANGE, COST_COLUMNS, DEPTH_RATIO, GREY, LAW_LAMBDA_MAX, MODEL_ZERO, NAME, PAPER, affine_table, declared_order,
-                          exponents, limits, summarize)
+                          STRONG, depth_classes, exponents, limits, summarize)
 
 LAMBDA_AT = 2.0 ** -4       # the light's closeness at which the k limits are quoted (16 span lengths away)
 MAIN = "demoivre"           # the normal method of the headline tables (the paper's)
+BREAKS_METHODS = (MAIN, "phong")   # the limits table's normal methods (all are in the limits table file)
 LAW_TOL = 0.01              # a law's interval "misses" its declared order by more than this
 
 
@@ -31,6 +32,15 @@ def _ratio(v) -> str:
     return f"1/{round(1 / v)}" if v < 1 and abs(1 / v - round(1 / v)) < 1e-9 else f"{v:g}"
 
 
+def _scanlines_per_case(table) -> str:
+    """Scanlines a case, per projection where they differ (perspective adds the strong ones)."""
+    n = table.groupby("projection", observed=True)["scanlines"].max()
+    vals = {str(p): int(v) for p, v in n.items()}
+    if len(set(vals.values())) == 1:
+        return str(next(iter(vals.values())))
+    return " (".join([", ".join(f"{v} {p}" for p, v in sorted(vals.items())), ""])[:-2]
+
+
 def _strong(table) -> str:
     """The strong-perspective scanlines (the full grid's ``strong_depths``), in words, or nothing."""
     if "depth_ratio" not in table:
@@ -38,8 +48,8 @@ def _strong(table) -> str:
     import numpy as np
 
     r = table.depth_ratio.dropna()
-    r = sorted({float(v) for v in r if v < DEPTH_RATIO[0] * (1 - 1e-9) or v > DEPTH_RATIO[1] * (1 + 1e-9)})
-    return "" if not r else f", and scanlines at zb / za = {', '.join(_ratio(v) for v in np.round(r, 12))}"
+    r = sorted({float(np.round(v, 12)) for v in r if v < DEPTH_RATIO[0] * (1 - 1e-9) or v > DEPTH_RATIO[1] * (1 + 1e-9)})
+    return "" if not r else f", and scanlines at zb / za = {', '.join(_ratio(v) for v in r)}"
 
 
 def _directional_cost(dts) -> str:
@@ -85,8 +95,9 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
     ttag = table_tag(quick, select)
     refuse_quick_over_full("accuracy.studies.point_light", figures_dir, paper_dir, quick, select)
     mark = stamp(NAME, quick, select)
-    summ = summarize(table)
-    expo = exponents(table)
+    classed = depth_classes(table)       # the strong perspectives apart from the random ones
+    summ = summarize(classed)
+    expo = exponents(classed)
     lim = limits(summ)
     aff = affine_table(summ)
     cost = costs(table)
@@ -184,7 +195,9 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           f"error stays within one 8-bit grey level (1/255) at every lambda up to it, for k = {kmax}; "
           f"`lambda_half_grey`: the same within half a grey level (an 8-bit value rounded right); "
           f"`lambda_model_half_grey`: the model error alone (the exact model against exact per-pixel shading, "
-          f"no rounding) within half a grey level, the limit of interpolating the light direction; "
+          f"no rounding) within half a grey level, the limit of interpolating the light direction (the exact "
+          f"per-pixel shading has the exact slerp normal, so this includes a normal method's own model error: "
+          f"Phong's normalized lerp, bfloat16's drift); "
           f"`lambda_2x`: within 2x the error of per-pixel shading with the same normal method, format and "
           f"arithmetic; `k_grey`, `k_2x`: the largest k of the grid (up to {kmax}) likewise, at lambda = "
           f"{_lam(LAMBDA_AT)}; `k_grey_from`: the least k from which it stays within one grey level at every "
@@ -240,7 +253,7 @@ def intro(table, summ) -> str:
             f"{', '.join(f'{t:g}' for t in sorted(set(summ.theta)))}; a span of length 1; the light at distance "
             f"1/lambda from its midpoint, at {math.degrees(BETA_RANGE[0]):.0f}-{math.degrees(BETA_RANGE[1]):.0f} "
             f"degrees to it; lambda = {_lam(lams[0])} .. {_lam(lams[-1])}; "
-            f"k = {', '.join(str(int(k)) for k in sorted(set(summ.k)))}; {int(table.scanlines.max())} scanlines a "
+            f"k = {', '.join(str(int(k)) for k in sorted(set(summ.k)))}; {_scanlines_per_case(table)} scanlines a "
             f"case; formats {', '.join(sorted(set(summ.dtype)))}; seed {', '.join(map(str, sorted(set(table.seed))))}), "
             "for each light method (`accuracy.point_light.LIGHT_METHODS`, paper/math.md sec. 6.3) with the normal "
             f"methods it combines with ({', '.join(sorted(set(summ.method)))}). Three errors a case, per scanline "
@@ -278,7 +291,8 @@ def extends(summ, cost, expo) -> str:
             r = c.loc[lm]
             run = summ[(summ.metric == "model_run") & (summ.method == MAIN) & (summ.light_method == lm)]
             refused = summ[(summ.metric == "refused") & (summ.method == MAIN) & (summ.light_method == lm)]
-            share = f"; it refused {float((refused.value > 0).mean()):.0%} of the grid's cases" if len(refused) and (refused.value > 0).any() else ""
+            share = (f"; it refused a scanline in {float((refused.value > 0).mean()):.0%} of the grid's cases "
+                     f"(below)") if len(refused) and (refused.value > 0).any() else ""
             lines.append(f"- `{lm}`: {text} ({fmt_num(r['mul'])} mul, {fmt_num(r['add'])} add a pixel); "
                          f"largest model error over the scanlines it shades {fmt_num(run.value.max() if len(run) else m[lm])}"
                          f"{share}.")
@@ -369,8 +383,11 @@ def refused_note(table: pd.DataFrame) -> str:
         ratios = sorted(set(float(v) for v in g.depth_ratio.dropna()))
         where = (f" at zb / za in {{{', '.join(_ratio(v) for v in ratios)}}}" if ratios else "")
         parts.append(f"`{lm}` {dt} ({ar}): {len(g)}{where}")
-    return (f"\nRefused by `point_light.shade` (a non-finite intermediate: the strong perspectives, paper/math.md "
-            f"sec. 6.3), counted above as an infinite error: {len(r)} of {cases} scanline cases; "
+    return (f"\nRefused by `point_light.shade` (incremental-newton: where |P - X|^2 grows by "
+            f"{pl.kernels.NEWTON_RATIO:g}x or more between neighbouring pixels, which its Newton step cannot "
+            f"follow, at few pixels a span and near lights; the others: a non-finite intermediate, the strong "
+            f"perspectives of paper/math.md sec. 6.3), counted above as an infinite error: {len(r)} of "
+            f"{cases} scanline cases; "
             + "; ".join(parts) + ".\n")
 
 
@@ -380,19 +397,24 @@ def breaks_table(lim, markdown, kmax) -> str:
     keys = ["light_method", "method", "dtype", "arithmetic", "projection"]
     a = lim[(lim.limit == "lambda") & (lim["at"] == kmax)].set_index(keys)
     b = lim[(lim.limit == "k") & np.isclose(lim["at"], LAMBDA_AT)].set_index(keys)
+    a, b = (x[x.index.get_level_values("method").isin(BREAKS_METHODS)] for x in (a, b))
     t = pd.DataFrame({"lambda_grey": a.within_grey, "lambda_half_grey": a.within_half_grey,
                       "lambda_model_half_grey": a.get("model_half_grey"), "lambda_2x": a.get("within_2x_per_pixel"),
                       "k_grey": b.within_grey, "k_grey_from": b.within_grey_from,
                       "k_2x": b.get("within_2x_per_pixel")}).reset_index()
-    t = t[t.projection == "perspective"] if "perspective" in set(t.projection) else t
+
     order = {m: i for i, m in enumerate(pl.LIGHT_METHODS)}
-    t = t.sort_values(["dtype", "arithmetic", "method", "light_method"],
+    t = t.sort_values(["projection", "dtype", "arithmetic", "method", "light_method"],
                       key=lambda s: s.map(order) if s.name == "light_method" else s)
     for c in ("lambda_grey", "lambda_half_grey", "lambda_model_half_grey", "lambda_2x"):
         t[c] = t[c].map(lambda v: "-" if v != v else _lam(v))
     return markdown(t, keys + ["lambda_grey", "lambda_half_grey", "lambda_model_half_grey", "lambda_2x", "k_grey",
                                "k_grey_from", "k_2x"]) + \
-        "\n\n_Perspective spans; the affine ones are in `results/point_light_limits_*.csv`._\n"
+        (f"\n\n_`affine`: the surface point linear in screen space; `perspective`: the random perspective spans "
+         f"(zb / za in [{_ratio(DEPTH_RATIO[0])}, {_ratio(DEPTH_RATIO[1])}]); `{STRONG}`: the scanlines at zb / za = "
+         f"10, 100, 1/10, 1/100 (float16: not 100), where the grid has them, whose worst cases are the "
+         f"cancellation of paper/math.md sec. 6.3 (4 scanlines a case: a limit there is theirs alone). "
+         f"Normal methods {', '.join(BREAKS_METHODS)}; the others are in `results/point_light_limits_full.parquet`._\n")
 
 
 def laws_table(expo, markdown, kmax, lam_min) -> str:
@@ -412,10 +434,15 @@ def laws_table(expo, markdown, kmax, lam_min) -> str:
 
 
 def rounding_table(summ, markdown) -> str:
+    import numpy as np
+
     r = summ[(summ.metric == "rounding") & (summ.method == MAIN)]
+    r = r[np.isfinite(r.value_u)]          # a refused scanline's error is infinite: counted below
     t = r.groupby(["dtype", "arithmetic", "light_method"])["value_u"].max().unstack("light_method")
     t = t[[m for m in pl.LIGHT_METHODS if m in t.columns]].reset_index()
-    return markdown(t) + f"\n\n_{MAIN} normals, max over theta, lambda, k, projection and scanlines; u = unit roundoff._\n"
+    return markdown(t) + (f"\n\n_{MAIN} normals, max over theta, lambda, k, projection and the scanlines each "
+                          f"method shaded (the refused ones are counted in the previous section); u = unit "
+                          f"roundoff._\n")
 
 
 def affine_section(aff, summ, markdown, fmt_num) -> str:

@@ -11,6 +11,25 @@ import pandas as pd
 from .. import point_light as pl
 
 GREY = 1.0 / 255.0
+DEPTH_RATIO = (1.0 / 3.0, 3.0)      # zb / za of the random perspective spans
+STRONG = "strong perspective"       # the full grid's scanlines at zb / za beyond DEPTH_RATIO
+
+
+def depth_classes(table: pd.DataFrame) -> pd.DataFrame:
+    """The table with the strong-perspective scanlines (zb / za outside ``DEPTH_RATIO``: the
+    full grid's ``strong_depths``, 10, 100, 1/10, 1/100) under their own projection, STRONG,
+    so that the limits and laws of "perspective" are those of the random spans and the
+    strong ones are reported beside them, not folded into the worst case over both."""
+    if "depth_ratio" not in table or not len(table):
+        return table
+    r = table["depth_ratio"].astype(np.float64)
+    strong = (table["projection"].astype(str) == "perspective") & r.notna() & (
+        (r < DEPTH_RATIO[0] * (1 - 1e-9)) | (r > DEPTH_RATIO[1] * (1 + 1e-9)))
+    if not strong.any():
+        return table
+    out = table.copy()
+    out["projection"] = out["projection"].astype(str).where(~strong, STRONG)
+    return out
 LAW_LAMBDA_MAX = 0.25       # the laws are fitted where lambda is small (their asymptotic regime)
 MODEL_ZERO = 2.0 ** -96     # a model error under this is 0 (the truths run at >= 128 bits)
 ERRORS = ("model", "rounding", "total")
