@@ -167,7 +167,7 @@ def test_affine_error_reported():
     assert np.abs(pl.affine_error(NA, NB, LIGHT, K).intensity).max() == 0
 
 
-def test_light_behind_the_surface_is_not_clamped():
+def test_light_behind_the_surface_is_not_clamped_like_a_directional_light():
     # the directional convention (paper/math.md sec. 1.4): diffuse values are not clamped;
     # a light below the surface gives N.L < 0 as it is, as a directional light behind does
     na, nb = [0.0, 0.0, 1.0], [0.6, 0.0, 0.8]
@@ -178,6 +178,16 @@ def test_light_behind_the_surface_is_not_clamped():
     assert np.abs(I - T).max() < 16 * _u("float32")
     J = accuracy.shade("demoivre", na, nb, [0.0, 0.0, -1.0], K, dtype="float32", backend="numpy")
     assert (J < 0).all()
+    # the same term a directional light from there gives: a light far behind the surface
+    # (distance 1e4 from a span of length 1, lambda = 1e-4) against the directional light
+    # along the direction to it, within the model's O(lambda) change of direction
+    w = np.array([0.3, 0.2, -1.0]) / np.linalg.norm([0.3, 0.2, -1.0])
+    far = pl.PointLight(0.5 * np.array([1.0, 0.0, 0.0]) + 1e4 * w, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])
+    for backend in ("numpy", "jax"):
+        I = pl.shade("demoivre", na, nb, far, K, dtype="float64", backend=backend)
+        D = accuracy.shade("demoivre", na, nb, w, K, dtype="float64", backend=backend)
+        assert (I < 0).all() and (D < 0).all()
+        assert np.abs(I - D).max() < 2e-4, backend
 
 
 def test_cost_counted_from_the_jaxpr():

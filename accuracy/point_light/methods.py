@@ -92,7 +92,7 @@ LIGHT_METHODS: dict[str, LightMethod] = {
         needs="great-circle", model="its angles exactly and the exact table entries", model_order=None,
         param="cosine table size N (default 256)", power_law=False,
         law="table step: bounded by slerp-L's model error plus R pi / (2 (N - 1)), the table's step, "
-            "which does not shrink with lambda (measured p 0.26 affine, 0.48 perspective, quick grid)"),
+            "which does not shrink with lambda (measured p 0.263 affine, 0.633 perspective, full grid at k = 1024)"),
 }
 
 
