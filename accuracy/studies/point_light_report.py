@@ -218,7 +218,7 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           laws_table(expo, markdown, kmax, min(lams)),
           "\n## Rounding error\n",
           "Computed values against each method's own exact model (mpmath, the same rounded inputs), the largest "
-          "over the grid, in units of the format's u.\n",
+          "over the grid per projection class, in units of the format's u.\n",
           rounding_table(summ, markdown),
           "\n## Affine against perspective\n",
           "Under a pinhole camera the pixel at screen parameter s shows the surface point X(t(s)), "
@@ -438,11 +438,12 @@ def rounding_table(summ, markdown) -> str:
 
     r = summ[(summ.metric == "rounding") & (summ.method == MAIN)]
     r = r[np.isfinite(r.value_u)]          # a refused scanline's error is infinite: counted below
-    t = r.groupby(["dtype", "arithmetic", "light_method"])["value_u"].max().unstack("light_method")
+    t = r.groupby(["projection", "dtype", "arithmetic", "light_method"])["value_u"].max().unstack("light_method")
     t = t[[m for m in pl.LIGHT_METHODS if m in t.columns]].reset_index()
-    return markdown(t) + (f"\n\n_{MAIN} normals, max over theta, lambda, k, projection and the scanlines each "
-                          f"method shaded (the refused ones are counted in the previous section); u = unit "
-                          f"roundoff._\n")
+    return markdown(t) + (f"\n\n_{MAIN} normals, max over theta, lambda, k and the scanlines each method shaded "
+                          f"(the refused ones are counted in the previous section), per projection class (the "
+                          f"strong perspectives' are the cancellation of F0 + s F1, paper/math.md sec. 6.3); u = "
+                          f"unit roundoff._\n")
 
 
 def affine_section(aff, summ, markdown, fmt_num) -> str:
