@@ -38,7 +38,7 @@ def _scanlines_per_case(table) -> str:
     vals = {str(p): int(v) for p, v in n.items()}
     if len(set(vals.values())) == 1:
         return str(next(iter(vals.values())))
-    return " (".join([", ".join(f"{v} {p}" for p, v in sorted(vals.items())), ""])[:-2]
+    return ", ".join(f"{v} {p}" for p, v in sorted(vals.items()))
 
 
 def _strong(table) -> str:
