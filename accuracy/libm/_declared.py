@@ -153,14 +153,11 @@ def literature(function: str, dtype: str, backend: str, numpy_is_libm: bool | No
     if backend == "jax":
         return [{"source": JAX_DOC, "ulps": JAX_TABLE[fmt.name][function]}]
     if fmt.precision < 24:
-        # numpy (float16) and ml_dtypes (bfloat16) evaluate the float32 libm function and
-        # round: k + 0.5 float32 ulps, then one rounding to the format
-        k = GLIBC_TABLE["float"][function]
-        bound = 0.5 + (k + 0.5) * 2.0 ** (fmt.precision - 24)
         out.append({"source": GLIBC_DOC + "; composed with one rounding to the format: "
-                    "0.5 + (k + 0.5) 2^(p - 24)", "ulps": bound, "applies": bool(numpy_is_libm)})
+                    "0.5 + (k + 0.5) 2^(p - 24)", "ulps": _glibc_ulps(function, fmt),
+                    "applies": bool(numpy_is_libm)})
         return out
-    libm_bound = GLIBC_TABLE["double" if fmt.precision == 53 else "float"][function] + 0.5
+    libm_bound = _glibc_ulps(function, fmt)
     if numpy_is_libm:
         out.append({"source": GLIBC_DOC, "ulps": libm_bound, "applies": True})
     else:
@@ -171,6 +168,15 @@ def literature(function: str, dtype: str, backend: str, numpy_is_libm: bool | No
         else:
             out.append({"source": SVML_DOC, "ulps": 4.0, "applies": True})
     return out
+
+
+def _glibc_ulps(function: str, fmt) -> float:
+    """glibc's documented worst case in ulps of the exact value (its k + 0.5); below float32,
+    where numpy (float16) and ml_dtypes (bfloat16) evaluate the float32 function and round,
+    composed with that rounding: 0.5 + (k + 0.5) 2^(p - 24)."""
+    if fmt.precision < 24:
+        return 0.5 + (GLIBC_TABLE["float"][function] + 0.5) * 2.0 ** (fmt.precision - 24)
+    return GLIBC_TABLE["double" if fmt.precision == 53 else "float"][function] + 0.5
 
 
 def every_path(function: str, dtype: str, backend: str) -> list:
@@ -184,12 +190,7 @@ def every_path(function: str, dtype: str, backend: str) -> list:
         return [{"source": IEEE_SQRT, "ulps": 0.5}]
     if backend == "jax":
         return [{"source": JAX_DOC, "ulps": JAX_TABLE[fmt.name][function]}]
-    out = [{"source": SVML_DOC, "ulps": 4.0}]
-    if fmt.precision < 24:
-        k = GLIBC_TABLE["float"][function]
-        out.append({"source": GLIBC_DOC, "ulps": 0.5 + (k + 0.5) * 2.0 ** (fmt.precision - 24)})
-    else:
-        out.append({"source": GLIBC_DOC, "ulps": GLIBC_TABLE["double" if fmt.precision == 53 else "float"][function] + 0.5})
+    out = [{"source": SVML_DOC, "ulps": 4.0}, {"source": GLIBC_DOC, "ulps": _glibc_ulps(function, fmt)}]
     if function in ("sin", "cos") and fmt.precision == 24:
         out.append({"source": NUMPY_SINCOS_DOC, "ulps": 1.49})
     return out
@@ -282,13 +283,11 @@ def declare(rec: dict) -> dict:
                   f"({rec.get('implementation')}); elsewhere max(measured, documented {lit_all:.4g}) + "
                   f"{SAMPLED_MARGIN:g} = {elsewhere:g}")
     else:
-        margin = 0.0 if rec["exhaustive"] else SAMPLED_MARGIN
-        declared = _round_up(max(measured, lit_max) + margin)
-        reason = (f"max(measured {measured:.4g}, documented {lit_max:.4g})"
-                  + ("" if rec["exhaustive"] else f" + {SAMPLED_MARGIN:g} ulp (sampled, not exhaustive: the "
-                     "sample cannot prove the worst case; one ulp covers the gap between sampled and "
-                     "exhaustive worst cases in the JAX tables)")
-                  + f", rounded up to 1/{DECLARED_STEP}")
+        declared = _round_up(max(measured, lit_max) + SAMPLED_MARGIN)
+        reason = (f"max(measured {measured:.4g}, documented {lit_max:.4g}) + {SAMPLED_MARGIN:g} ulp (sampled, "
+                  "not exhaustive: the sample cannot prove the worst case; one ulp covers the gap between "
+                  "sampled and exhaustive worst cases in the JAX tables)"
+                  f", rounded up to 1/{DECLARED_STEP}")
     floor = 0.0
     if rec["subnormal_excess"] > 0:
         e = rec["subnormal_excess"]

@@ -92,14 +92,14 @@ def measure_backends(function: str, dtype, backends=BACKENDS, *, samples: int | 
             if agreement_args is not None:
                 a, comp = agreement_args
                 rec["numpy_equals_glibc"] = libm_agreement(function, fmt, a, comp[("numpy", "contiguous")])
-            elif fmt.bits == 16:
-                rng = np.random.default_rng([seed, 31])
-                fa = FUNCTIONS[function].args
-                vals = [format_values(fmt, x.lo, x.hi, negative_zero=x.negative_zero) for x in fa]
-                a = tuple(v[rng.integers(0, v.size, 2000)] for v in vals)
-                rec["numpy_equals_glibc"] = libm_agreement(function, fmt, a, evaluate(function, fmt, "numpy", a))
             else:
-                a, _ = sample(function, fmt, 2000, seed + 31)
+                if fmt.bits == 16:
+                    rng = np.random.default_rng([seed, 31])
+                    fa = FUNCTIONS[function].args
+                    vals = [format_values(fmt, x.lo, x.hi, negative_zero=x.negative_zero) for x in fa]
+                    a = tuple(v[rng.integers(0, v.size, 2000)] for v in vals)
+                else:
+                    a, _ = sample(function, fmt, 2000, seed + 31)
                 rec["numpy_equals_glibc"] = libm_agreement(function, fmt, a, evaluate(function, fmt, "numpy", a))
         out[b] = rec
     return out
