@@ -266,21 +266,21 @@ def _bits_measure(function, fmt, evaluators, seed=0, chunk=1 << 22, window=None)
     def lookup(flats):
         return (np.asarray(flats, np.int64).astype(np.uint32).view(np.float32),)
 
+    def inside(flat):
+        """The patterns of ``flat`` whose values lie in the domain (and the window)."""
+        (x,) = lookup(flat)
+        with np.errstate(invalid="ignore"):
+            return flat[f.in_domain((x,), fmt) & (x >= lo) & (x <= hi)]
+
     def chunks():
         for first, last in ranges:
             for start in range(first, last + 1, chunk):
-                flat = np.arange(start, min(start + chunk, last + 1), dtype=np.int64)
-                (x,) = lookup(flat)
-                with np.errstate(invalid="ignore"):
-                    keep = f.in_domain((x,), fmt) & (x >= lo) & (x <= hi)
-                yield (x[keep],), flat[keep]
+                flat = inside(np.arange(start, min(start + chunk, last + 1), dtype=np.int64))
+                yield lookup(flat), flat
 
     rng = np.random.default_rng([seed, 7919])
     checks = np.concatenate([rng.integers(a, b + 1, SCREEN_CHECKS) for a, b in ranges])
-    checks = checks[rng.permutation(checks.size)]          # both signs among those kept
-    (xc,) = lookup(checks)
-    with np.errstate(invalid="ignore"):
-        checks = checks[f.in_domain((xc,), fmt) & (xc >= lo) & (xc <= hi)][:SCREEN_CHECKS]
+    checks = inside(checks[rng.permutation(checks.size)])[:SCREEN_CHECKS]   # both signs among those kept
     summaries, meta = _screen(function, fmt, evaluators, chunks(), lookup, checks)
     meta.update(ranges=[[hex(a), hex(b)] for a, b in ranges])
     return summaries, meta
