@@ -180,7 +180,9 @@ def test_light_behind_the_surface_is_not_clamped_like_a_directional_light():
     assert (J < 0).all()
     # the same term a directional light from there gives: a light far behind the surface
     # (distance 1e4 from a span of length 1, lambda = 1e-4) against the directional light
-    # along the direction to it, within the model's O(lambda) change of direction
+    # along w: every pixel's L is within |X - X0| / |P - X| <= (1/2) / (1e4 - 1/2) of w (X0,
+    # the span's midpoint, is where P is placed from), so |N.L - N.w| <= 5.0003e-5 (|N| = 1);
+    # 2e-4 leaves the rest for the rounding of both, far below it in float64
     w = np.array([0.3, 0.2, -1.0]) / np.linalg.norm([0.3, 0.2, -1.0])
     far = pl.PointLight(0.5 * np.array([1.0, 0.0, 0.0]) + 1e4 * w, [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])
     for backend in ("numpy", "jax"):
