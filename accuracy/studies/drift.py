@@ -255,5 +255,9 @@ def bound_check(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-# the report itself (tables, figures, paper/drift.md) is rendered in drift_report
-from .drift_report import conclusions, report  # noqa: E402,F401
+def report(table: pd.DataFrame, **dirs) -> list:
+    """The report (tables, figures, paper/drift.md), rendered by ``drift_report.report``;
+    imported when called, so that either module can be imported first."""
+    from .drift_report import report as render
+
+    return render(table, **dirs)

@@ -283,5 +283,11 @@ from .point_light_tables import (ERRORS, INTERPOLATES_L, LAW_LAMBDA_MAX, MODEL_Z
                                  affine_table, declared_order, depth_classes, exponents, limits, model_where_run,
                                  summarize)
 
-# the report itself (tables, figures, paper/point_light.md) is rendered in point_light_report
-from .point_light_report import report  # noqa: E402,F401
+
+
+def report(table: pd.DataFrame, **dirs) -> list:
+    """The report (tables, figures, paper/point_light.md), rendered by ``point_light_report.report``;
+    imported when called, so that either module can be imported first."""
+    from .point_light_report import report as render
+
+    return render(table, **dirs)

@@ -11,11 +11,11 @@ from __future__ import annotations
 import pandas as pd
 
 from .. import point_light as pl
-from .point_light import (BETA_RANGE, COST_COLUMNS, DEPTH_RATIO, GREY, LAW_LAMBDA_MAX, MODEL_ZERO, NAME, PAPER, affine_table, declared_order,
-                          STRONG, depth_classes, exponents, limits, summarize)
+from .point_light import BETA_RANGE, COST_COLUMNS, NAME, PAPER
+from .point_light_figures import LAMBDA_AT, MAIN, _lam, figures
+from .point_light_tables import (DEPTH_RATIO, LAW_LAMBDA_MAX, MODEL_ZERO, STRONG, affine_table, declared_order,
+                                 depth_classes, exponents, limits, summarize)
 
-LAMBDA_AT = 2.0 ** -4       # the light's closeness at which the k limits are quoted (16 span lengths away)
-MAIN = "demoivre"           # the normal method of the headline tables (the paper's)
 BREAKS_METHODS = (MAIN, "phong")   # the limits table's normal methods (all are in the limits table file)
 LAW_TOL = 0.01              # a law's interval "misses" its declared order by more than this
 
@@ -67,28 +67,14 @@ def _pow2(v) -> str:
     return f"2^{int(e)}" if e == int(e) else f"{v:.3g}"
 
 
-def _lam(v) -> str:
-    """lambda as a power of two where it is one (1/64, 2), else its value."""
-    import math
-
-    if v == 0:
-        return "0 (never)"
-    e = math.log2(v)
-    if e == int(e):
-        return str(int(v)) if e >= 0 else f"1/{int(2 ** -e)}"
-    return f"{v:.3g}"
-
-
 def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=False, select=None) -> list:
     """Tables under ``results_dir``, figures under ``figures_dir``, ``paper_dir/point_light.md``;
     a quick report refuses to overwrite a full-grid one, a report of part of the grid one of
     the whole grid (``_report.refuse_quick_over_full``)."""
     from pathlib import Path
 
-    import numpy as np
-
-    from ._report import (figure, fmt_num, full_tables, full_tables_note, markdown, partial_note, provenance_line,
-                          refuse_quick_over_full, save, selection, selection_args, stamp, stamp_line,
+    from ._report import (fmt_num, full_tables, full_tables_note, markdown, partial_note, provenance_line,
+                          refuse_quick_over_full, selection, selection_args, stamp, stamp_line,
                           table_provenance, table_tag, write_csv_and_parquet)
 
     tag = "quick" if quick else "full"
@@ -106,73 +92,11 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
         paths += write_csv_and_parquet(df, results_dir, f"point_light_{name}_{ttag}", study=NAME,
                                        **table_provenance(table, quick, select))
     note = f"point-light, {tag} grid{f' (selected: {selection(select)})' if select else ''}; {provenance_line(table)}"
-    lms = [m for m in pl.LIGHT_METHODS if m in set(summ.light_method)]
     kmax, lams = int(summ.k.max()), sorted(set(summ.lam))
     dts = [d for d in ("float16", "bfloat16", "float32", "float64") if d in set(summ.dtype)]
+    paths += figures(summ, aff, figures_dir, note, mark)
 
-    # model error against lambda (exact arithmetic: the models themselves)
-    plt, path = figure(figures_dir, "point_light_model_error")
-    projs = [p for p in ("affine", "perspective") if p in set(summ.projection)]
-    fig, axes = plt.subplots(1, len(projs), figsize=(5 * len(projs), 3.8), squeeze=False)
-    mod = summ[(summ.metric == "model") & (summ.k == kmax) & (summ.method == MAIN)]
-    dt0 = "float64" if "float64" in dts else dts[-1]
-    for j, proj in enumerate(projs):
-        ax = axes[0, j]
-        for lm in lms:
-            g = mod[(mod.light_method == lm) & (mod.projection == proj) & (mod.dtype == dt0)]
-            g = g.groupby("lam")["value"].max()
-            g = g[g > MODEL_ZERO]
-            if len(g):
-                ax.loglog(g.index, g.values, "o-", ms=3, label=lm)
-        anchor = mod[(mod.light_method == "lerp-L") & (mod.projection == proj) & (mod.dtype == dt0)]
-        order = declared_order("lerp-L", proj)
-        if len(anchor) and order:
-            x = np.array([lams[0], LAW_LAMBDA_MAX])
-            y0 = anchor[anchor.lam == lams[0]].value.max() / 3
-            ax.loglog(x, y0 * (x / x[0]) ** order, "k--", lw=0.7, label=f"slope {order:g} (derived, lerp-L)")
-        ax.axhline(GREY, color="k", ls=":", lw=0.8)
-        ax.set_title(f"model error, {MAIN} normals, {proj}, k = {kmax} ({dt0} inputs)", fontsize=8)
-        ax.set_xlabel("lambda = span length / light distance")
-        ax.set_ylabel("max |model - exact per-pixel|")
-    axes[0, 0].legend(fontsize=6)
-    paths.append(save(plt, fig, path, note + "; dotted: one 8-bit grey level; per-pixel and incremental: model "
-                      "error 0, not drawn", mark))
-
-    # total error against k at lambda = LAMBDA_AT, per format and arithmetic
-    plt, path = figure(figures_dir, "point_light_total_error")
-    ariths = [a for a in ("numpy", "jax") if a in set(summ.arithmetic)]
-    fig, axes = plt.subplots(len(ariths), len(dts), figsize=(4.2 * len(dts), 3.4 * len(ariths)), squeeze=False)
-    tot = summ[(summ.metric == "total") & (summ.method == MAIN) & (summ.projection == projs[-1])
-               & np.isclose(summ.lam, LAMBDA_AT)]
-    for i, ar in enumerate(ariths):
-        for j, dt in enumerate(dts):
-            ax = axes[i, j]
-            for lm in lms:
-                g = tot[(tot.light_method == lm) & (tot.dtype == dt) & (tot.arithmetic == ar)]
-                g = g.groupby("k")["value"].max()
-                if len(g):
-                    ax.loglog(g.index, g.values, "o-", ms=3, label=lm)
-            ax.axhline(GREY, color="k", ls=":", lw=0.8)
-            ax.set_title(f"{dt}, {ar}, lambda = {_lam(LAMBDA_AT)}, {projs[-1]}", fontsize=8)
-            ax.set_xlabel("k")
-            ax.set_ylabel("max |I - exact per-pixel|")
-    axes[0, 0].legend(fontsize=6)
-    paths.append(save(plt, fig, path, note + f"; {MAIN} normals; dotted: one 8-bit grey level", mark))
-
-    # the affine shortcut's change against lambda
-    plt, path = figure(figures_dir, "point_light_affine")
-    fig, ax = plt.subplots(figsize=(5, 3.6))
-    a0 = aff[aff.dtype == dts[-1]]
-    for k, g in a0.groupby("k"):
-        ax.loglog(g.lam, g.affine_change, "o-", ms=3, label=f"k = {int(k)}")
-    ax.axhline(GREY, color="k", ls=":", lw=0.8)
-    ax.set_xlabel("lambda = span length / light distance")
-    ax.set_ylabel("max |I(t(s)) - I(s)|, exact")
-    ax.set_title(f"what t = s costs under perspective ({dts[-1]} inputs)", fontsize=8)
-    ax.legend(fontsize=6)
-    paths.append(save(plt, fig, path, note + "; dotted: one 8-bit grey level", mark))
-
-    md = [f"# Point lights: the paper's third open problem\n",
+    md = ["# Point lights: the paper's third open problem\n",
           f"_Generated by `accuracy sweep point-light{' --quick' if quick else ''}{selection_args(select)}` from "
           f"the results tables (`results/point_light_*_{ttag}.csv`); every number below is read from them. "
           f"{note}._\n",
@@ -233,7 +157,7 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           "![affine](../figures/point_light_affine.png)\n"]
     full = full_tables(results_dir, [f"point_light_{n}" for n in ("summary", "exponents", "limits")]) if quick else None
     if full is not None:
-        (fs, fe, fl), where = full[0].values(), full[1]
+        (fs, _, fl), where = full[0].values(), full[1]
         md.insert(6, f"## The same on the full grid (k to {int(fs.k.max())})\n\n"
                      f"_From `point_light_*_full.parquet` in {where} (`accuracy sweep point-light`)._\n\n"
                      + full_tables_note(full) + "\n" + breaks_table(fl, markdown, int(fs.k.max())) + "\n")
@@ -269,7 +193,6 @@ def extends(summ, cost, expo) -> str:
     lines = ["## What extends from the paper\n"]
     m = summ[(summ.metric == "model") & (summ.method == MAIN)].groupby("light_method")["value"].max()
     c = cost[(cost.method == MAIN) & (cost.projection == "affine")].groupby("light_method").first()
-    t = summ[(summ.metric == "total") & (summ.method == MAIN)]
     if "incremental" in m.index and "per-pixel" in m.index:
         lines.append(f"- Eq. (24), N(n) = Re Z_n Na + Im Z_n Nt, carries over: with it the numerator N . (P - X) "
                      f"is Re Z_n and Im Z_n against two weights linear in n, and |P - X|^2 a quadratic by forward "
