@@ -79,7 +79,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import ball as B
 from .ball import Ball
 
 U64 = 2.0 ** -53

@@ -1,0 +1,73 @@
+"""The rounding model of the analysis: the constants of one format and backend.
+
+Per operation z = x op y the analysis admits every computed value
+
+    z^ = (x^ op y^)(1 + d) + h,   |d| <= u_eff,   |h| <= tiny where z could be subnormal
+
+(``accuracy.analysis.ball`` explains the model and its sources). A ``Model`` holds u_eff,
+tiny, the library functions' declared errors (``accuracy.libm``) and the type the balls'
+centres are carried in; ``model(fmt, backend)`` makes one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Model:
+    """The rounding model of one format and backend (see the module docstring)."""
+    u: float                   # u_eff: the largest relative error of one operation
+    tiny: float                # the smallest normal: the largest error of an underflow
+    dtype: str
+    backend: str
+    # attribution (``accuracy.analysis.attribution``): None, every operation's own error
+    # counts (the bound); else ``only.counts(kind)`` says whether this one's does
+    only: object = None
+    # the centres' type (float64, or long double for the float64 format where it is wider)
+    centre: object = np.float64
+
+    @property
+    def uc(self) -> float:
+        """The centres' unit roundoff."""
+        return float(np.finfo(self.centre).eps) / 2
+
+    @property
+    def tiny_c(self):
+        """The centres' smallest normal, and (``sub_c``) their subnormal spacing."""
+        return np.finfo(self.centre).tiny
+
+    @property
+    def sub_c(self):
+        return np.finfo(self.centre).smallest_subnormal
+
+    def libm(self, function: str) -> tuple[float, float]:
+        """(declared ulps, absolute floor) of a library function, as measured (accuracy.libm)."""
+        from .. import libm
+
+        return (libm.declared_ulps(function, self.dtype, self.backend),
+                libm.declared_abs_floor(function, self.dtype, self.backend))
+
+
+def model(fmt, backend: str) -> Model:
+    u = fmt.unit_roundoff
+    if fmt.precision < 53:
+        # an operation carried out in a wider type w and rounded back to the format (XLA's
+        # 16-bit arithmetic in float32, numpy's ratio n/k in float64) rounds twice:
+        # (1 + u_w)(1 + u) - 1 = u + u_w (1 + u), with u_w = 2^-24 below float32's precision
+        # (float16: u (1 + 2^-13 + 2^-24)) and 2^-53 for float32; exact in float64
+        u_w = 2.0 ** -24 if fmt.precision < 24 else 2.0 ** -53
+        u = u + u_w * (1 + u)
+    tiny = float(np.finfo(fmt.np_dtype).tiny) if fmt.name != "bfloat16" else 2.0 ** -126
+    return Model(u, tiny, fmt.name, backend, centre=centre_type(fmt.precision))
+
+
+def centre_type(precision: int):
+    """The centres' type for a format of ``precision`` bits: float64 for the narrower formats
+    (u_c = 2^-53 is far below their u), long double for float64 where the platform's is wider
+    (x86-64's 80-bit extended, aarch64 Linux's binary128), else float64."""
+    if precision < 53:
+        return np.float64
+    return np.longdouble if np.finfo(np.longdouble).nmant > 52 else np.float64
