@@ -138,6 +138,22 @@ def test_short_span_records_are_well_formed(short):
     json.dumps(short, allow_nan=True)          # the JSON file holds it
 
 
+def test_numpy_operation_costs(short):
+    """Every format's multiply cost and every setup's operation count; the counts are the
+    jaxpr's floating-point primitives of the same code: acos's setup is a few operations
+    around one library call, halving:3 is polynomials and halvings, the geometry the
+    dot and cross products of two 3-vectors."""
+    (rec,) = short["numpy_ops"]
+    assert rec["dtype"] == "float32" and rec["arithmetic"] == "numpy" and rec["multiply_ns_per_element"] > 0
+    ops = rec["float_ops"]
+    assert set(ops) == {"geometry"} | set(TINY["span_setups"])
+    assert 1 <= ops["acos"] <= 12 and ops["acos"] == ops["atan2"]
+    assert ops["halving:3"] > 8 * ops["acos"]
+    assert ops["geometry"] >= 3 + 3 + 9      # c, s: two 3-term dot products; the cross product
+    from accuracy.bench.spans import float_ops
+    assert float_ops("halving:3", "float32") < float_ops("halving:4", "float32")   # one more halving
+
+
 def test_cheapest_setup_and_target_follow_the_data(short):
     t = targets.TARGETS["accurate_setup"]
     acc = short["setup_accuracy"]

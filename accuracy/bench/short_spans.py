@@ -163,6 +163,7 @@ def run_short_spans(cfg, methods_, log, env=None) -> dict:
     for d in cfg.dtypes:
         for b in cfg.backends:
             setup_recs += spans.setup_times(cfg, d, b, log)
+    numpy_ops = [spans.numpy_op_costs(cfg, d, log) for d in cfg.dtypes] if "numpy" in cfg.backends else []
     accuracy = accurate_setups(pareto_table(), cfg.span_setups)
     cheapest = cheapest_setup(setup_recs, accuracy)
     parts_setup = cheapest["cheapest"]["setup"] if cheapest else "acos"     # the target's breakdown
@@ -190,6 +191,6 @@ def run_short_spans(cfg, methods_, log, env=None) -> dict:
                        "torus_meshes": [list(m) for m in cfg.torus_meshes], "torus_size": cfg.torus_size,
                        "frame_repeats": cfg.frame_repeats, "dtypes": list(cfg.dtypes), "backends": list(cfg.backends),
                        "methods": list(methods_), "seed": cfg.seed, "figure2": fig2},
-            "setups": setup_recs, "spans": span_recs, "fits": fits,
+            "setups": setup_recs, "numpy_ops": numpy_ops, "spans": span_recs, "fits": fits,
             "break_even": break_evens(fits, dist.get(fig2)), "distribution": dist, "frames": frame_recs,
             "renderer": ref, "setup_accuracy": accuracy, "cheapest_setup": cheapest, "target": target}

@@ -157,6 +157,7 @@ def _setup_program(spec: str, dtype: str, backend: str, scanlines: int, seed: in
     def run(*a):
         with backends.precision_scope(fmt):
             return fn(*a)
+    run.__wrapped_fn__ = lambda *a: fn(*a)     # traceable (``float_ops``)
     return run, args
 
 
@@ -186,3 +187,48 @@ def setup_times(cfg, dtype: str, backend: str, log) -> list:
     log(f"  setups {dtype} {ARITHMETIC[backend]}: " + ", ".join(
         f"{r['setup']} {r['ns_per_scanline']:.1f}" for r in recs) + " ns/scanline")
     return recs
+
+
+
+def float_ops(spec: str, dtype: str) -> int:
+    """Floating-point operations of one scanline of a setup (or 'geometry'): the primitives
+    of its jaxpr that produce a floating-point element (``opcount.count_jaxpr``), the same
+    code the numpy arithmetic runs an operation at a time; a library function counts one."""
+    import jax
+
+    from .. import backends
+    from ..dtypes import resolve
+    from ..opcount import count_jaxpr
+
+    run, args = _setup_program(spec, dtype, "jax", 1, 0)
+    with backends.precision_scope(resolve(dtype)):
+        closed = jax.make_jaxpr(run.__wrapped_fn__)(*args)
+    return int(sum(count_jaxpr(closed).values()))
+
+
+def numpy_op_costs(cfg, dtype: str, log) -> dict:
+    """What the numpy arithmetic charges a setup for, in ``dtype``: one elementwise multiply
+    (ns an element on ``cfg.setup_scanlines`` elements, the median of ``cfg.span_repeats``
+    rounds of 20 calls), and each setup's floating-point operations a scanline
+    (``float_ops``), so that operations x that cost can be set beside the setup's time.
+    Numpy's float16 loops convert each element to float32 and back one at a time; its
+    float32 and float64 loops are vectorized."""
+    import time
+
+    from ..dtypes import resolve
+
+    fmt = resolve(dtype)
+    rng = np.random.default_rng(cfg.seed + 5)
+    a, b = (rng.uniform(0.5, 1.0, cfg.setup_scanlines).astype(fmt.np_dtype) for _ in range(2))
+    times = []
+    for _ in range(cfg.span_repeats):
+        t0 = time.perf_counter()
+        for _ in range(20):
+            a * b
+        times.append((time.perf_counter() - t0) / 20)
+    ops = {spec: float_ops(spec, dtype) for spec in ("geometry",) + tuple(cfg.span_setups)}
+    rec = {"dtype": dtype, "arithmetic": "numpy", "elements": cfg.setup_scanlines,
+           "multiply_ns_per_element": 1e9 * float(np.median(times)) / cfg.setup_scanlines, "float_ops": ops}
+    log(f"  numpy {dtype}: one multiply {rec['multiply_ns_per_element']:.2f} ns an element; operations "
+        + ", ".join(f"{s} {n}" for s, n in ops.items()))
+    return rec

@@ -220,7 +220,36 @@ def _setups(short) -> list:
               + (f"; the cheapest trig-free one `{tf['setup']}` ({tf['ns_per_scanline']:.1f} ns, "
                  f"{tf['ratio_acos']:.2f} x acos, {tf['ratio_atan2']:.2f} x atan2)." if tf else
                  "; no trig-free setup is within the error tolerance."), ""]
-    return L
+    return L + numpy_costs(short)
+
+
+def numpy_costs(short) -> list:
+    """Why a setup's numpy time depends on the format: one multiply's cost an element, each
+    setup's operations, and their product beside the measured time (``spans.numpy_op_costs``)."""
+    ops = short.get("numpy_ops") or []
+    if not ops:
+        return []
+    by = {(r["setup"], r["dtype"]): r for r in short["setups"] if r["arithmetic"] == "numpy"}
+    per = ", ".join(f"{r['dtype']} {r['multiply_ns_per_element']:.2f} ns" for r in ops)
+    L = ["What numpy charges for: one elementwise multiply costs, an element "
+         f"({ops[0]['elements']:,} elements, median of the rounds), {per}. Numpy's float16 loops convert every "
+         "element to float32 and back one at a time, its float32 and float64 loops are vectorized (bfloat16 is "
+         "ml_dtypes' loops). A numpy setup is charged that for each of its operations, a library call (acos, "
+         "atan2, sin, cos) one among them; `ops` counts a scanline's floating-point operations from the jaxpr "
+         "of the same code (`bench.spans.float_ops`), `ops x multiply` is that count times one multiply's "
+         "cost, beside the measured time:", "",
+         "| setup | " + " | ".join(f"{r['dtype']} ops | ops x multiply | measured" for r in ops) + " |",
+         "|---|" + "---|---|---|" * len(ops)]
+    for s in ops[0]["float_ops"]:
+        cells = []
+        for r in ops:
+            n = r["float_ops"].get(s)
+            t = by.get((s, r["dtype"]))
+            cells += ["-" if n is None else str(n),
+                      "-" if n is None else f"{n * r['multiply_ns_per_element']:.1f}",
+                      "-" if t is None else f"{t['ns_per_scanline']:.1f}"]
+        L.append(f"| {s} | " + " | ".join(cells) + " |")
+    return L + [""]
 
 
 def _torus(short) -> list:
