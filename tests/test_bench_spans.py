@@ -240,3 +240,19 @@ def test_package_files_stay_small():
     pkg = Path(provenance.PACKAGE) / "bench"
     sizes = {p.name: len(p.read_text().splitlines()) for p in pkg.glob("*.py")}
     assert max(sizes.values()) <= 400, sizes
+
+
+def test_short_span_verdict_names_the_part_over_the_budget():
+    from accuracy.bench.spans_report import _what_bounds_it
+
+    t = {"met": False, "setup": "halving:3", "budget_ns_per_scanline": 10.0, "floor_ns_per_scanline": 4.0}
+    before = _what_bounds_it({**t, "fields_ns_per_scanline": 20.0, "kernel_ns_per_scanline": 7.0})[0]
+    assert "before the kernel 20.0 ns (2.00 x)" in before and "alone exceeds the whole budget" in before
+    assert "exceeds it too" not in before
+    both = _what_bounds_it({**t, "fields_ns_per_scanline": 20.0, "kernel_ns_per_scanline": 12.0})[0]
+    assert "exceeds it too" in both
+    kernel = _what_bounds_it({**t, "fields_ns_per_scanline": 5.0, "kernel_ns_per_scanline": 12.0})[0]
+    assert "The kernel alone exceeds" in kernel
+    neither = _what_bounds_it({**t, "fields_ns_per_scanline": 6.0, "kernel_ns_per_scanline": 6.0})[0]
+    assert "their sum does" in neither
+    assert _what_bounds_it({**t, "met": True, "fields_ns_per_scanline": 1.0}) == []

@@ -93,7 +93,32 @@ def _targets(short) -> list:
               f"{per('geometry_ns_per_scanline')}. Writing the output alone (the floor) costs "
               f"{per('floor_ns_per_scanline')}; the target allows {per('budget_ns_per_scanline')} "
               f"({TARGETS['short_span'].limit:g} x {t['ns_per_pixel_ref']:.2f} ns x {t['k'] + 1} pixels).", ""]
+        L += _what_bounds_it(t)
     return L
+
+
+def _what_bounds_it(t) -> list:
+    """The short-span target's verdict in numbers: each part of a scanline's cost against the
+    budget, and which part alone exceeds it (where one does)."""
+    b = t.get("budget_ns_per_scanline")
+    parts = [("before the kernel", t.get("fields_ns_per_scanline")), ("the kernel alone", t.get("kernel_ns_per_scanline")),
+             ("the floor", t.get("floor_ns_per_scanline"))]
+    parts = [(n, v) for n, v in parts if v is not None]
+    if not b or not parts or t.get("met"):
+        return []
+    line = (f"What bounds it, against the budget of {b:.1f} ns a scanline: "
+            + ", ".join(f"{n} {v:.1f} ns ({v / b:.2f} x)" for n, v in parts) + ".")
+    alone = [n for n, v in parts if v > b]
+    if "before the kernel" in alone:
+        line += (f" The work before the kernel (the normalization, the geometry, the setup `{t['setup']}`, the dot "
+                 "products) alone exceeds the whole budget, so no kernel can meet the target on this machine with "
+                 "this arithmetic: the per-scanline work before the recurrence is enough to miss it"
+                 + ("; the kernel alone exceeds it too." if "the kernel alone" in alone else "."))
+    elif "the kernel alone" in alone:
+        line += " The kernel alone exceeds the whole budget: the recurrence's own cost on short rows bounds it."
+    else:
+        line += " No part alone exceeds the budget; their sum does."
+    return [line, ""]
 
 
 def _span_tables(short) -> list:
