@@ -182,6 +182,29 @@ def _break_even(short) -> list:
             cells.append("-" if r is None else f"{_be(r)} ({100 * r.get('torus_share_cheaper', float('nan')):.0f} %); "
                          f"measured: {measured_crossover(short['spans'], m, st, d)}")
         L.append(f"| {m} | {_st(m, st)} | " + " | ".join(cells) + " |")
+    return L + [""] + _paper_method_verdict(short, by, dts)
+
+
+def _paper_method_verdict(short, by, dts) -> list:
+    """Per format: the span length above which De Moivre with the cheapest accurate setup beats
+    Phong, and whether Figure 2's torus spans are above it (the issue's question, in one place)."""
+    ch = (short.get("cheapest_setup") or {}).get("cheapest")
+    dist = short.get("distribution", {}).get(short["config"].get("figure2"))
+    if not ch or dist is None:
+        return []
+    st = ch["setup"]
+    L = [f"De Moivre with the cheapest accurate setup (`{st}`) against Phong, per format; Figure 2's torus has "
+         f"a median span of {dist['median']:.0f} pixels ({100 * dist['share_le_8']:.0f} % of its spans 8 pixels "
+         "or fewer):", ""]
+    for d in dts:
+        r = by.get(("demoivre", st, d))
+        if r is None:
+            continue
+        share = r.get("torus_share_cheaper")
+        when = {"always": "at every span length", "never": "at no span length"}.get(r["how"], _be(r))
+        L.append(f"- {d}: cheaper {when} by the fitted lines (measured: "
+                 f"{measured_crossover(short['spans'], 'demoivre', st, d)}); "
+                 f"on {_f(None if share is None else 100 * share, '{:.0f}')} % of the torus's spans it is the cheaper.")
     return L + [""]
 
 
