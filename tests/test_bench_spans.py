@@ -256,3 +256,19 @@ def test_short_span_verdict_names_the_part_over_the_budget():
     neither = _what_bounds_it({**t, "fields_ns_per_scanline": 6.0, "kernel_ns_per_scanline": 6.0})[0]
     assert "their sum does" in neither
     assert _what_bounds_it({**t, "met": True, "fields_ns_per_scanline": 1.0}) == []
+
+
+def test_frame_verdicts_name_the_fastest_cosine_and_accurate_methods():
+    from accuracy.bench.spans_report import _fastest_accurate, _fastest_cosine
+
+    acc = {"maclaurin:8": {"accurate": False, "error_ratio_atan2": 4.7e5},
+           "halving:3": {"accurate": True, "error_ratio_atan2": 1.18}}
+    ranked = [{"method": "gouraud", "setup": "acos", "seconds": 1e-3, "ratio_phong": 0.3},
+              {"method": "demoivre", "setup": "maclaurin:8", "seconds": 2e-3, "ratio_phong": 0.6},
+              {"method": "demoivre", "setup": "halving:3", "seconds": 3e-3, "ratio_phong": 0.9}]
+    cos = _fastest_cosine(ranked, acc)
+    assert "demoivre (maclaurin:8, its float32 setup error 4.7e+05 x atan2's), 2.00 ms, 0.60 x" in cos
+    good = _fastest_accurate(ranked, acc)
+    assert "demoivre (halving:3, its float32 setup error 1.18 x atan2's), 3.00 ms, 0.90 x" in good
+    assert _fastest_cosine(ranked[1:], acc) == ""          # the fastest already interpolates the cosine
+    assert _fastest_accurate(ranked[:2], acc) == ""        # no accurate setup among them

@@ -300,6 +300,41 @@ def numpy_costs(short) -> list:
     return L + [""]
 
 
+def _label_acc(acc, r) -> str:
+    """A frame's method and setup, with the setup's worst error over atan2's where it was measured
+    (the fastest setup is not always an accurate one)."""
+    a = acc.get(r["setup"]) if uses_setup(r["method"]) else None
+    if a is None:
+        return _label(r["method"], r["setup"])
+    return f"{r['method']} ({r['setup']}, its float32 setup error {a['error_ratio_atan2']:.3g} x atan2's)"
+
+
+def _fastest_accurate(ranked, acc) -> str:
+    """The fastest method whose angle setup is an accurate one (within the setup target of
+    atan2's error), with its ratio to Phong's frame."""
+    c = next((r for r in ranked if uses_setup(r["method"]) and (acc.get(r["setup"]) or {}).get("accurate")), None)
+    if c is None or c is ranked[0]:
+        return ""
+    return f"; with an accurate setup, {_label_acc(acc, c)}, {c['seconds'] * 1e3:.2f} ms, {_f(c.get('ratio_phong'))} x Phong's frame"
+
+
+def _fastest_cosine(ranked, acc) -> str:
+    """Where the fastest method interpolates the intensity (Gouraud, which loses the highlight
+    inside a face), the fastest that interpolates the cosine, and its ratio to Phong."""
+    from ..methods import METHODS
+
+    def cosine(r):
+        return r["method"] not in METHODS or METHODS[r["method"]].interpolates != "intensity"
+
+    if cosine(ranked[0]):
+        return ""
+    c = next((r for r in ranked if cosine(r)), None)
+    if c is None:
+        return ""
+    return (f"; of the methods that interpolate the cosine (Gouraud interpolates the intensity), "
+            f"{_label_acc(acc, c)}, {c['seconds'] * 1e3:.2f} ms, {_f(c.get('ratio_phong'))} x Phong's frame")
+
+
 def _torus(short) -> list:
     L = ["### The torus, per frame", "",
          "Spans of the renderer's walk (`accuracy.render.raster.walk`, every span, visible or not: what `render` "
@@ -339,9 +374,11 @@ def _torus(short) -> list:
             ranked = sorted((r for r in rs if r["dtype"] == d), key=lambda r: r["seconds"])
             if len(ranked) >= 2:
                 a, b = ranked[0], ranked[1]
-                L.append(f"- {d}: fastest {_label(a['method'], a['setup'])}, {a['seconds'] * 1e3:.2f} ms, "
-                         f"{b['seconds'] / a['seconds']:.2f} x faster than the next ({_label(b['method'], b['setup'])})"
-                         f" and {_f(1 / a['ratio_phong'] if a['ratio_phong'] else None)} x Phong's speed.")
+                acc = short.get("setup_accuracy") or {}
+                L.append(f"- {d}: fastest {_label_acc(acc, a)}, {a['seconds'] * 1e3:.2f} ms, "
+                         f"{b['seconds'] / a['seconds']:.2f} x faster than the next ({_label_acc(acc, b)})"
+                         f" and {_f(1 / a['ratio_phong'] if a['ratio_phong'] else None)} x Phong's speed"
+                         + _fastest_cosine(ranked, acc) + _fastest_accurate(ranked, acc) + ".")
         L.append("")
     if short.get("renderer"):
         L += ["The whole renderer for reference (`render`, float32, jax-jit, Figure 2's mesh, after a compiling "
