@@ -259,7 +259,7 @@ def test_short_span_verdict_names_the_part_over_the_budget():
 
 
 def test_frame_verdicts_name_the_fastest_cosine_and_accurate_methods():
-    from accuracy.bench.spans_report import _fastest_accurate, _fastest_cosine
+    from accuracy.bench.frames_report import _fastest_accurate, _fastest_cosine
 
     acc = {"maclaurin:8": {"accurate": False, "error_ratio_atan2": 4.7e5},
            "halving:3": {"accurate": True, "error_ratio_atan2": 1.18}}

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .targets import TARGETS
 
 FIGURE = "figures/bench_ns_per_pixel.png"
@@ -56,8 +58,11 @@ def sections(short: dict) -> list:
     L += _targets(short)
     L += _span_tables(short)
     L += _break_even(short)
-    L += _setups(short)
-    L += _torus(short)
+    from .frames_report import torus
+    from .setups_report import setups
+
+    L += setups(short)
+    L += torus(short)
     return L
 
 
@@ -121,6 +126,58 @@ def _what_bounds_it(t) -> list:
     return [line, ""]
 
 
+def _primitives(jaxpr) -> set:
+    """Every primitive's name in a jaxpr, nested ones included."""
+    names = set()
+    for eqn in getattr(jaxpr, "jaxpr", jaxpr).eqns:
+        names.add(eqn.primitive.name)
+        for p in eqn.params.values():
+            for sub in (p if isinstance(p, (tuple, list)) else (p,)):
+                if hasattr(sub, "eqns") or hasattr(sub, "jaxpr"):
+                    names |= _primitives(sub)
+    return names
+
+
+def native_methods(methods) -> tuple[list, list]:
+    """(methods whose steps run as one native kernel, methods whose steps run as an XLA loop),
+    read off each one's traced pipeline (a foreign-function call, or a while loop), float32."""
+    import jax
+
+    from .. import shading
+
+    na, nb, light = np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]), np.array([[0.6, 0.8, 0.0]])
+    native, loops = [], []
+    for m in methods:
+        run, args = shading.pipeline(m, na, nb, light, 4)
+        prims = _primitives(jax.make_jaxpr(run)(*args))
+        if any("ffi" in p or "custom_call" in p for p in prims):
+            native.append(m)
+        elif prims & {"while", "scan"}:
+            loops.append(m)
+    return native, loops
+
+
+def _loops_note(short) -> list:
+    """Why some recurrences cost several ns a pixel at every length: they run as XLA loops."""
+    measured = list(dict.fromkeys(r["method"] for r in short["spans"] if r["timed"] == "shading.pipeline"))
+    native, loops = native_methods(measured)
+    if not loops:
+        return []
+    f16 = "float16" in short["config"]["dtypes"] and not _native_f16(short)
+    return [f"Recurrences with a native kernel (`accuracy.native`: {', '.join(native)}) "
+            f"run all their steps in one call; {', '.join(loops)} have none and run their steps as an XLA loop, "
+            "about one small kernel launch a step, which is their cost a pixel at every span length (XLA "
+            "inlines a loop of one step: hence their k = 1 column below the k = 2 one)"
+            + ("; on this CPU (no AVX512-FP16) the native kernels have no float16, so in float16 every "
+               "recurrence runs as an XLA loop" if f16 else "") + ".", ""]
+
+
+def _native_f16(short) -> bool:
+    """Whether the machine the section was measured on had AVX512-FP16 (the native float16 kernels)."""
+    simd = short.get("environment", {}).get("machine", {}).get("simd") or []
+    return "avx512_fp16" in simd
+
+
 def _span_tables(short) -> list:
     fits = {(f["method"], f["setup"], f["dtype"], f["timed"]): f for f in short["fits"]}
     ks = short["config"]["span_k"]
@@ -128,7 +185,7 @@ def _span_tables(short) -> list:
          f"ns per pixel (sample), jax-jit; in brackets the ratio to the floor at that k in the same rounds. "
          "`a`, `b`: the line a + b n through the cost of a scanline of n = k + 1 samples (`bench.fit_line`, "
          "relative residuals): a the per-scanline setup, b the per-pixel cost; a/b the span at which the setup "
-         f"costs what the pixels do. Figure: [`{FIGURE}`](../{FIGURE}).", ""]
+         f"costs what the pixels do. Figure: [`{FIGURE}`](../{FIGURE}).", ""] + _loops_note(short)
     for d in short["config"]["dtypes"]:
         recs = [r for r in short["spans"] if r["dtype"] == d]
         if not recs:
@@ -167,8 +224,10 @@ def _break_even(short) -> list:
          "The span length k above which a method costs less a scanline than Phong (jax-jit, from the two fitted "
          "lines; 'below' where it is cheaper only for shorter spans); in brackets the share of Figure 2's torus "
          "spans on which it is the cheaper; 'measured': the smallest k of the grid from which it was cheaper a "
-         "pixel at every longer k, in the same rounds (no fit). Where the two lines' pixel costs b are close the "
-         "fitted break-even moves far with noise; the measured one and the frames below are the firmer answer.", "",
+         "pixel at every longer k, in the same rounds (no fit), in brackets the share of the torus's spans at least "
+         "that long. Where the two lines' pixel costs b are close the fitted break-even moves far with noise; "
+         "'fit unreliable' where either line misses a point by more than 30 % or has a negative setup cost a. "
+         "The measured one and the frames below are the firmer answer.", "",
          "| method | setup | " + " | ".join(dts) + " |", "|---|---|" + "---|" * len(dts)]
     by = {(r["method"], r["setup"], r["dtype"]): r for r in recs}
     keys = []
@@ -179,8 +238,11 @@ def _break_even(short) -> list:
         cells = []
         for d in dts:
             r = by.get((m, st, d))
-            cells.append("-" if r is None else f"{_be(r)} ({100 * r.get('torus_share_cheaper', float('nan')):.0f} %); "
-                         f"measured: {measured_crossover(short['spans'], m, st, d)}")
+            ms = measured_share(short, m, st, d)
+            flag = " (fit unreliable)" if r is not None and fit_unreliable(short, m, st, d) else ""
+            cells.append("-" if r is None else f"{_be(r)}{flag} ({100 * r.get('torus_share_cheaper', float('nan')):.0f} %); "
+                         f"measured: {measured_crossover(short['spans'], m, st, d)}"
+                         + ("" if ms is None else f" ({100 * ms:.0f} %)"))
         L.append(f"| {m} | {_st(m, st)} | " + " | ".join(cells) + " |")
     return L + [""] + _paper_method_verdict(short, by, dts)
 
@@ -200,17 +262,19 @@ def _paper_method_verdict(short, by, dts) -> list:
         r = by.get(("demoivre", st, d))
         if r is None:
             continue
-        share = r.get("torus_share_cheaper")
+        share = measured_share(short, "demoivre", st, d)
         when = {"always": "at every span length", "never": "at no span length"}.get(r["how"], _be(r))
-        L.append(f"- {d}: cheaper {when} by the fitted lines (measured: "
-                 f"{measured_crossover(short['spans'], 'demoivre', st, d)}); "
-                 f"on {_f(None if share is None else 100 * share, '{:.0f}')} % of the torus's spans it is the cheaper.")
+        flag = ", a fit unreliable" if fit_unreliable(short, "demoivre", st, d) else ""
+        mk = measured_k(short["spans"], "demoivre", st, d)
+        L.append(f"- {d}: {'never cheaper in the grid' if mk is None else f'cheaper from k = {mk}'} as measured "
+                 f"({when} by the fitted lines{flag}); the torus's spans as long: "
+                 f"{_f(None if share is None else 100 * share, '{:.0f}')} %.")
     return L + [""]
 
 
-def measured_crossover(span_recs, method, setup, dtype) -> str:
+def measured_k(span_recs, method, setup, dtype):
     """The smallest k of the grid from which ``method`` was cheaper a pixel than Phong at every
-    longer k of the grid, in the same rounds (no fit)."""
+    longer k of the grid, in the same rounds (no fit); None where it was not at the longest."""
     mine = {r["k"]: r["ns_per_pixel"] for r in span_recs if (r["method"], r["setup"], r["dtype"], r["timed"])
             == (method, setup, dtype, "shading.pipeline")}
     ref = {r["k"]: r["ns_per_pixel"] for r in span_recs if (r["method"], r["dtype"], r["timed"])
@@ -222,171 +286,30 @@ def measured_crossover(span_recs, method, setup, dtype) -> str:
             start = k
         else:
             break
+    return start
+
+
+def measured_crossover(span_recs, method, setup, dtype) -> str:
+    """``measured_k`` in words."""
+    start = measured_k(span_recs, method, setup, dtype)
     return "never in the grid" if start is None else f"from k = {start}"
 
 
-def _setups(short) -> list:
-    recs = short["setups"]
-    acc = short.get("setup_accuracy") or {}
-    cols = []
-    for r in recs:
-        if (r["dtype"], r["arithmetic"]) not in cols:
-            cols.append((r["dtype"], r["arithmetic"]))
-    by = {(r["setup"], r["dtype"], r["arithmetic"]): r for r in recs}
-    names = []
-    for r in recs:
-        if r["setup"] not in names:
-            names.append(r["setup"])
-    t = TARGETS["accurate_setup"].params
-    L = ["### Angle setups alone", "",
-         "ns a scanline (`bench.spans.setup_times`: theta, phi, cos and sin of phi and phi/2 from c, s, |Na x Nb|; "
-         "`geometry` the c, s, tangent and |Na x Nb| before it), all setups of one format and arithmetic in the "
-         f"same rounds; in brackets the ratio to acos there. `error / atan2`: worst setup error over k <= 16 "
-         f"(`{t['column']}`, {t['dtype']}, {t['arithmetic']}, `{t['table']}`) over atan2's; "
-         "`ops` the study's counted cost (a trig call 20).", "",
-         "| setup | trig-free | error / atan2 | ops | " + " | ".join(f"{d} {a}" for d, a in cols) + " |",
-         "|---|---|---|---|" + "---|" * len(cols)]
-    for s in names:
-        a = acc.get(s)
-        tf = next((r["trig_free"] for r in recs if r["setup"] == s), None)
-        cells = []
-        for d, ar in cols:
-            r = by.get((s, d, ar))
-            cells.append("-" if r is None else f"{r['ns_per_scanline']:.1f} ({_f(r.get('ratio_acos'))})")
-        err = "-" if a is None else f"{a['error_ratio_atan2']:.3g}"
-        ops = "-" if a is None else a["counted_cost"]
-        trig = "-" if tf is None else ("yes" if tf else "no")
-        L.append(f"| {s} | {trig} | {err} | {ops} | " + " | ".join(cells) + " |")
-    ch = short.get("cheapest_setup")
-    L.append("")
-    if ch and ch.get("cheapest"):
-        b, tf = ch["cheapest"], ch.get("cheapest_trig_free")
-        L += [f"Accurate (within {TARGETS['accurate_setup'].limit:g} x atan2's worst setup error), fastest first: "
-              f"{', '.join(ch['accurate'])}. The cheapest is `{b['setup']}`, {b['ns_per_scanline']:.1f} ns a scanline "
-              f"against acos {ch['acos_ns_per_scanline']:.1f} and atan2 {ch['atan2_ns_per_scanline']:.1f} "
-              f"({ch['dtype']}, {ch['arithmetic']})"
-              + (f"; the cheapest trig-free one `{tf['setup']}` ({tf['ns_per_scanline']:.1f} ns, "
-                 f"{tf['ratio_acos']:.2f} x acos, {tf['ratio_atan2']:.2f} x atan2)." if tf else
-                 "; no trig-free setup is within the error tolerance."), ""]
-    return L + numpy_costs(short)
+def measured_share(short, method, setup, dtype):
+    """The share of Figure 2's torus spans at least as long as the measured crossing (spans of
+    k + 1 pixels or more), None without a distribution."""
+    dist = short.get("distribution", {}).get(short["config"].get("figure2"))
+    if dist is None:
+        return None
+    start = measured_k(short["spans"], method, setup, dtype)
+    hist = {int(px): c for px, c in dist["histogram"].items()}
+    n = sum(hist.values())
+    return 0.0 if start is None else sum(c for px, c in hist.items() if px >= start + 1) / n
 
 
-def numpy_costs(short) -> list:
-    """Why a setup's numpy time depends on the format: one multiply's cost an element, each
-    setup's operations, and their product beside the measured time (``spans.numpy_op_costs``)."""
-    ops = short.get("numpy_ops") or []
-    if not ops:
-        return []
-    by = {(r["setup"], r["dtype"]): r for r in short["setups"] if r["arithmetic"] == "numpy"}
-    per = ", ".join(f"{r['dtype']} {r['multiply_ns_per_element']:.2f} ns" for r in ops)
-    L = ["What numpy charges for: one elementwise multiply costs, an element "
-         f"({ops[0]['elements']:,} elements, median of the rounds), {per}. Numpy's float16 loops convert every "
-         "element to float32 and back one at a time, its float32 and float64 loops are vectorized (bfloat16 is "
-         "ml_dtypes' loops). A numpy setup is charged that for each of its operations, a library call (acos, "
-         "atan2, sin, cos) one among them; `ops` counts a scanline's floating-point operations from the jaxpr "
-         "of the same code (`bench.spans.float_ops`), `ops x multiply` is that count times one multiply's "
-         "cost, beside the measured time:", "",
-         "| setup | " + " | ".join(f"{r['dtype']} ops | ops x multiply | measured" for r in ops) + " |",
-         "|---|" + "---|---|---|" * len(ops)]
-    for s in ops[0]["float_ops"]:
-        cells = []
-        for r in ops:
-            n = r["float_ops"].get(s)
-            t = by.get((s, r["dtype"]))
-            cells += ["-" if n is None else str(n),
-                      "-" if n is None else f"{n * r['multiply_ns_per_element']:.1f}",
-                      "-" if t is None else f"{t['ns_per_scanline']:.1f}"]
-        L.append(f"| {s} | " + " | ".join(cells) + " |")
-    return L + [""]
-
-
-def _label_acc(acc, r) -> str:
-    """A frame's method and setup, with the setup's worst error over atan2's where it was measured
-    (the fastest setup is not always an accurate one)."""
-    a = acc.get(r["setup"]) if uses_setup(r["method"]) else None
-    if a is None:
-        return _label(r["method"], r["setup"])
-    return f"{r['method']} ({r['setup']}, its float32 setup error {a['error_ratio_atan2']:.3g} x atan2's)"
-
-
-def _fastest_accurate(ranked, acc) -> str:
-    """The fastest method whose angle setup is an accurate one (within the setup target of
-    atan2's error), with its ratio to Phong's frame."""
-    c = next((r for r in ranked if uses_setup(r["method"]) and (acc.get(r["setup"]) or {}).get("accurate")), None)
-    if c is None or c is ranked[0]:
-        return ""
-    return f"; with an accurate setup, {_label_acc(acc, c)}, {c['seconds'] * 1e3:.2f} ms, {_f(c.get('ratio_phong'))} x Phong's frame"
-
-
-def _fastest_cosine(ranked, acc) -> str:
-    """Where the fastest method interpolates the intensity (Gouraud, which loses the highlight
-    inside a face), the fastest that interpolates the cosine, and its ratio to Phong."""
-    from ..methods import METHODS
-
-    def cosine(r):
-        return r["method"] not in METHODS or METHODS[r["method"]].interpolates != "intensity"
-
-    if cosine(ranked[0]):
-        return ""
-    c = next((r for r in ranked if cosine(r)), None)
-    if c is None:
-        return ""
-    return (f"; of the methods that interpolate the cosine (Gouraud interpolates the intensity), "
-            f"{_label_acc(acc, c)}, {c['seconds'] * 1e3:.2f} ms, {_f(c.get('ratio_phong'))} x Phong's frame")
-
-
-def _torus(short) -> list:
-    L = ["### The torus, per frame", "",
-         "Spans of the renderer's walk (`accuracy.render.raster.walk`, every span, visible or not: what `render` "
-         "shades), covered pixels a span:", "",
-         "| mesh | spans | span pixels | visible pixels | mean | median | p90 | p99 | max | spans of <= 8 px |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
-    for name, d in short["distribution"].items():
-        p = d["percentiles"]
-        L.append(f"| {name} | {d['spans']:,} | {d['span_pixels']:,} | {d['visible_pixels']:,} | {d['mean']:.1f} | "
-                 f"{d['median']:.0f} | {p['p90']:.0f} | {p['p99']:.0f} | {d['max']} | {100 * d['share_le_8']:.0f} % |")
-    recs = short["frames"]
-    dts = [d for d in short["config"]["dtypes"] if any(r["dtype"] == d for r in recs)]
-    L += ["", "ms a frame (diffuse and Blinn specular of every span, batched as `render.batch` batches them: "
-          "`bench.frames`), jax-jit; in brackets the ratio to Phong's frame in the same rounds. Fastest first "
-          "(by float32 where there).", ""]
-    for mesh in short["distribution"]:
-        rs = [r for r in recs if r["mesh"] == mesh]
-        if not rs:
-            continue
-        by = {(r["method"], r["setup"], r["dtype"]): r for r in rs}
-        keys = []
-        for r in rs:
-            if (r["method"], r["setup"]) not in keys:
-                keys.append((r["method"], r["setup"]))
-        sort_d = "float32" if "float32" in dts else dts[0]
-        keys.sort(key=lambda k: by.get(k + (sort_d,), {"seconds": math.inf})["seconds"])
-        L += [f"#### {mesh}{' (Figure 2)' if mesh == short['config']['figure2'] else ''}", "",
-              "| method | setup | " + " | ".join(dts) + " |", "|---|---|" + "---|" * len(dts)]
-        for m, st in keys:
-            cells = []
-            for d in dts:
-                r = by.get((m, st, d))
-                cells.append("-" if r is None else f"{r['seconds'] * 1e3:.2f} ({_f(r['ratio_phong'])})")
-            L.append(f"| {m} | {_st(m, st)} | " + " | ".join(cells) + " |")
-        L.append("")
-        for d in dts:
-            ranked = sorted((r for r in rs if r["dtype"] == d), key=lambda r: r["seconds"])
-            if len(ranked) >= 2:
-                a, b = ranked[0], ranked[1]
-                acc = short.get("setup_accuracy") or {}
-                L.append(f"- {d}: fastest {_label_acc(acc, a)}, {a['seconds'] * 1e3:.2f} ms, "
-                         f"{b['seconds'] / a['seconds']:.2f} x faster than the next ({_label_acc(acc, b)})"
-                         f" and {_f(1 / a['ratio_phong'] if a['ratio_phong'] else None)} x Phong's speed"
-                         + _fastest_cosine(ranked, acc) + _fastest_accurate(ranked, acc) + ".")
-        L.append("")
-    if short.get("renderer"):
-        L += ["The whole renderer for reference (`render`, float32, jax-jit, Figure 2's mesh, after a compiling "
-              "frame; seconds a stage, `shade` through `shade_terms` with its checks and host copies):", "",
-              "| method | walk | z-buffer | span ends | shade | compose | total |", "|---|---|---|---|---|---|---|"]
-        for r in short["renderer"]:
-            L.append(f"| {r['method']} | " + " | ".join(
-                f"{r.get(k + '_seconds', float('nan')) * 1e3:.1f} ms"
-                for k in ("walk", "zbuffer", "ends", "shade", "compose", "total")) + " |")
-        L.append("")
-    return L
+def fit_unreliable(short, method, setup, dtype, miss=0.3) -> bool:
+    """Whether the fitted break-even rests on a poor fit: either line misses a point by more than
+    ``miss``, or has a negative setup cost a."""
+    fits = {(f["method"], f["setup"], f["dtype"]): f for f in short["fits"] if f["timed"] == "shading.pipeline"}
+    pair = [fits.get((method, setup, dtype)), fits.get(("phong", "acos", dtype))]
+    return any(f is None or f["max_rel_residual"] > miss or f["setup_ns"] < 0 for f in pair)
