@@ -157,7 +157,7 @@ def _setup_program(spec: str, dtype: str, backend: str, scanlines: int, seed: in
     def run(*a):
         with backends.precision_scope(fmt):
             return fn(*a)
-    run.__wrapped_fn__ = lambda *a: fn(*a)     # traceable (``float_ops``)
+    run.traceable = fn                 # the compiled function, for tracing (``float_ops``)
     return run, args
 
 
@@ -189,7 +189,6 @@ def setup_times(cfg, dtype: str, backend: str, log) -> list:
     return recs
 
 
-
 def float_ops(spec: str, dtype: str) -> int:
     """Floating-point operations of one scanline of a setup (or 'geometry'): the primitives
     of its jaxpr that produce a floating-point element (``opcount.count_jaxpr``), the same
@@ -202,7 +201,7 @@ def float_ops(spec: str, dtype: str) -> int:
 
     run, args = _setup_program(spec, dtype, "jax", 1, 0)
     with backends.precision_scope(resolve(dtype)):
-        closed = jax.make_jaxpr(run.__wrapped_fn__)(*args)
+        closed = jax.make_jaxpr(run.traceable)(*args)
     return int(sum(count_jaxpr(closed).values()))
 
 

@@ -29,6 +29,19 @@ import pandas as pd
 from .. import provenance
 
 
+def rendered_by(module: str):
+    """A study's ``report(table, **kwargs)`` that ``module``'s ``report`` renders (a sibling of
+    the study, ``.drift_report``), imported when called: the grid and chunk need none of the
+    rendering, and either module can be imported first."""
+    import importlib
+
+    def report(table, **kwargs):
+        return importlib.import_module(module, __package__).report(table, **kwargs)
+
+    report.__doc__ = f"The report: tables, figures and paper section, rendered by ``{module.lstrip('.')}.report``."
+    return report
+
+
 def fit_exponent(k, err_by_scanline, *, reps: int = 500, seed: int = 0, floor: float = 0.0):
     """Growth exponent g of max-over-scanlines error ~ C k^g, with a 95% bootstrap CI.
 

@@ -201,9 +201,6 @@ def _closed_summary(g) -> dict:
                 median_closed_vs_analysis=float(cva.median()) if len(cva) else np.nan)
 
 
-def report(table: pd.DataFrame, **dirs) -> list:
-    """The report (tables, figures, paper/bounds.md), rendered by ``bounds_report.report``;
-    imported when called, so that either module can be imported first."""
-    from .bounds_report import report as render
+from ._report import rendered_by  # noqa: E402
 
-    return render(table, **dirs)
+report = rendered_by(".bounds_report")

@@ -255,9 +255,6 @@ def bound_check(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def report(table: pd.DataFrame, **dirs) -> list:
-    """The report (tables, figures, paper/drift.md), rendered by ``drift_report.report``;
-    imported when called, so that either module can be imported first."""
-    from .drift_report import report as render
+from ._report import rendered_by  # noqa: E402
 
-    return render(table, **dirs)
+report = rendered_by(".drift_report")

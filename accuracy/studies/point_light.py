@@ -285,9 +285,6 @@ from .point_light_tables import (ERRORS, INTERPOLATES_L, LAW_LAMBDA_MAX, MODEL_Z
 
 
 
-def report(table: pd.DataFrame, **dirs) -> list:
-    """The report (tables, figures, paper/point_light.md), rendered by ``point_light_report.report``;
-    imported when called, so that either module can be imported first."""
-    from .point_light_report import report as render
+from ._report import rendered_by  # noqa: E402
 
-    return render(table, **dirs)
+report = rendered_by(".point_light_report")
