@@ -207,3 +207,10 @@ def test_bounds_study_holds_the_closed_forms_and_the_search_stays_under_them(tmp
     assert len(adv) == 4 and (adv.evaluated > 0).all()
     assert ((adv.found_over_closed > 0) & (adv.found_over_closed <= 1)).all()
     assert ((adv.found_over_per_pixel > 0) & (adv.found_over_per_pixel <= 1)).all()
+    # the report renders from that table (a selected quick run: its own stamp, nothing committed touched)
+    paths = bounds.report(table, results_dir=tmp_path / "results", figures_dir=tmp_path / "figures",
+                          paper_dir=tmp_path / "paper", quick=True, select={"method": ["reinsch", "slerp"]})
+    md = (tmp_path / "paper" / "bounds.md").read_text()
+    assert tmp_path / "paper" / "bounds.md" in paths
+    assert "| slerp | float32 |" in md and "| reinsch | float32 |" in md and "The target, median bound" in md
+    assert all((tmp_path / "figures" / f"{f}.png").exists() for f in bounds.FIGURES)

@@ -26,7 +26,7 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
     tag = "quick" if quick else "full"
     ttag = table_tag(quick, select)
     sel = f" (selected: {selection(select)})" if select else ""
-    refuse_quick_over_full(__name__, figures_dir, paper_dir, quick, select)
+    refuse_quick_over_full("accuracy.studies.bounds", figures_dir, paper_dir, quick, select)
     mark = stamp(NAME, quick, select)
     t = table[table.design != "adversarial"]
     s = summarize(t)
