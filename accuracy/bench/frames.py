@@ -42,6 +42,13 @@ def distribution(spans, visible: int) -> dict:
             "histogram": {int(v): int(c) for v, c in zip(*np.unique(px, return_counts=True))}}
 
 
+def span_share(histogram: dict, keep) -> float:
+    """The share of a distribution's spans whose pixel count ``keep(px)`` accepts (the
+    histogram's keys are ints, or their strings once read back from JSON)."""
+    hist = {int(px): c for px, c in histogram.items()}
+    return sum(c for px, c in hist.items() if keep(px)) / sum(hist.values())
+
+
 def frame_calls(method, mesh, camera, spans):
     """The ``shade_terms`` calls ``render`` makes for ``spans`` (``render.frame.build_calls``)."""
     from ..render import Lighting

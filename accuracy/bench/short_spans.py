@@ -99,13 +99,11 @@ def break_evens(fits, distribution=None) -> list:
                "setup_ns": f["setup_ns"], "pixel_ns": f["pixel_ns"],
                "phong_setup_ns": ref["setup_ns"], "phong_pixel_ns": ref["pixel_ns"]}
         if distribution is not None:
-            hist = distribution["histogram"]
-            n = sum(hist.values())
             if be["how"] in ("always", "never"):
                 share = 1.0 if be["how"] == "always" else 0.0
             else:
-                share = sum(c for px, c in hist.items()
-                            if (px > be["samples"] if be["how"] == "above" else px < be["samples"])) / n
+                share = frames.span_share(distribution["histogram"], lambda px: px > be["samples"]
+                                          if be["how"] == "above" else px < be["samples"])
             rec["torus_share_cheaper"] = share        # of Figure 2's spans, those where this method is cheaper
         out.append(rec)
     return out

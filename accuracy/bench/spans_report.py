@@ -301,10 +301,10 @@ def measured_share(short, method, setup, dtype):
     dist = short.get("distribution", {}).get(short["config"].get("figure2"))
     if dist is None:
         return None
+    from .frames import span_share
+
     start = measured_k(short["spans"], method, setup, dtype)
-    hist = {int(px): c for px, c in dist["histogram"].items()}
-    n = sum(hist.values())
-    return 0.0 if start is None else sum(c for px, c in hist.items() if px >= start + 1) / n
+    return 0.0 if start is None else span_share(dist["histogram"], lambda px: px >= start + 1)
 
 
 def fit_unreliable(short, method, setup, dtype, miss=0.3) -> bool:
