@@ -82,11 +82,40 @@ RECORDED = {
 }
 
 
+@pytest.fixture
+def measured_libm(monkeypatch):
+    """The library functions at their measured errors whatever this CPU is.
+
+    ``libm.declared_ulps`` gives the measured bound only where this process runs the very
+    implementation measured (numpy's SIMD dispatch, the CPU's flags, the C library,
+    jaxlib); anywhere else the documented worst cases plus an ulp, which are larger. The
+    recorded values are the derivation's at the measured errors, so a machine whose numpy
+    dispatches other loops (AVX-512's, say) must not read as a bound that grew: here every
+    record's own implementation is taken to be this one's."""
+    from accuracy.libm import _declared
+
+    monkeypatch.setattr(_declared, "implementation",
+                        lambda f, d, b: _declared.record(f, d, b).get("implementation"))
+
+
 @pytest.mark.parametrize("key", list(RECORDED))
-def test_bound_does_not_grow(key):
+def test_bound_does_not_grow(key, measured_libm):
     name, dtype, backend, k, theta = key
     value = float(METHODS[name].bound(dtype, k, np.array([theta]), backend=backend)[0]) / FORMATS[dtype].unit_roundoff
     assert value <= RECORDED[key] * 1.01, f"{key}: the bound grew to {value:.2f} u from {RECORDED[key]} u"
+
+
+@pytest.mark.parametrize("key", list(RECORDED))
+def test_elsewhere_the_bound_is_the_documented_worst_case(key, monkeypatch):
+    """On an implementation nobody measured the library functions enter at the documented
+    worst cases plus an ulp (``declared_ulps_elsewhere`` >= the measured declaration), so the
+    bound there is at least the recorded one: never below it."""
+    from accuracy.libm import _declared
+
+    name, dtype, backend, k, theta = key
+    monkeypatch.setattr(_declared, "implementation", lambda f, d, b: {"unmeasured": True})
+    value = float(METHODS[name].bound(dtype, k, np.array([theta]), backend=backend)[0]) / FORMATS[dtype].unit_roundoff
+    assert value >= RECORDED[key] * 0.99, (key, value)
 
 
 def test_terms_are_named_finite_and_sum_to_the_bound():
