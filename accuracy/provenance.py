@@ -130,11 +130,16 @@ def write_table(df: pd.DataFrame, path, **provenance) -> Path:
 
     path = Path(path)
     info = collect(**provenance)
-    table = df.copy()
+    arrow = pa.Table.from_pandas(df, preserve_index=False)
+    # the constant columns built by arrow (one value taken n times), not by pandas: with
+    # its arrow-backed strings, a scalar column a row costs tens of ms on a large table
+    zeros = pa.array(np.zeros(arrow.num_rows, np.int32))
     for key, value in info.items():
-        if key not in table.columns:
-            table[key] = _column_value(value)
-    arrow = pa.Table.from_pandas(table, preserve_index=False)
+        if key not in df.columns:
+            one = pa.array([_column_value(value)])
+            if pa.types.is_string(one.type):       # as pandas' strings convert: large_string
+                one = one.cast(pa.large_string())
+            arrow = arrow.append_column(key, one.take(zeros))
     meta = dict(arrow.schema.metadata or {})
     meta[METADATA_KEY] = json.dumps(info, sort_keys=True, default=str).encode()
     arrow = arrow.replace_schema_metadata(meta)
@@ -169,9 +174,11 @@ def read_provenance(path) -> dict:
     return json.loads(meta[METADATA_KEY])
 
 
-def read_table(path) -> pd.DataFrame:
-    """A table written by ``write_table``, with its provenance in ``df.attrs['provenance']``."""
-    df = pd.read_parquet(path)
+def read_table(path, columns=None) -> pd.DataFrame:
+    """A table written by ``write_table``, with its provenance in ``df.attrs['provenance']``;
+    ``columns``: only those (a large table's constant provenance columns are most of its
+    reading time, and all of them are in the provenance)."""
+    df = pd.read_parquet(path, columns=None if columns is None else list(columns))
     df.attrs["provenance"] = read_provenance(path)
     return df
 

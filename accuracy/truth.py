@@ -40,6 +40,7 @@ here too: ``form_of``, ``form_curve``, ``two_term``, ``kernel_curve``, ``MpArray
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import NamedTuple
 
 import mpmath
@@ -60,9 +61,19 @@ def default_precision(fmt: Format) -> int:
 
 
 def context(prec: int):
-    """A private mpmath context at ``prec`` bits."""
+    """A private mpmath context at ``prec`` bits (never the global ``mp``).
+
+    One per precision, shared by every caller: building one (``mp.clone()``) costs about
+    2.5 ms, more than many of the evaluations it serves. Nothing here changes a context's
+    precision after it is made, and a caller must not either (``workprec`` included):
+    for another precision ask for another context."""
+    return _context(int(prec))
+
+
+@functools.lru_cache(maxsize=64)
+def _context(prec: int):
     ctx = mpmath.mp.clone()
-    ctx.prec = int(prec)
+    ctx.prec = prec
     return ctx
 
 

@@ -26,8 +26,16 @@ def quick(tmp_path_factory):
     return out, res
 
 
+_READ = {}
+
+
 def _tables(out):
-    return {p.stem: provenance.read_table(p) for p in sorted((out / "results").glob("*.parquet"))}
+    """Every table under ``out``, read once a directory (the quick form's are read by many
+    tests; none of them changes a table)."""
+    key = str(out)
+    if key not in _READ:
+        _READ[key] = {p.stem: provenance.read_table(p) for p in sorted((out / "results").glob("*.parquet"))}
+    return _READ[key]
 
 
 def test_subcommand_is_registered(capsys):

@@ -50,7 +50,8 @@ def _png_grey(path, grey):
 
 
 def draw(results: Path, figures: Path) -> list:
-    pixels = provenance.read_table(Path(results) / "torus_pixels.parquet")
+    pixels = provenance.read_table(Path(results) / "torus_pixels.parquet", columns=(
+        "method", "dtype", "arithmetic", "x", "y", "intensity", "diffuse", "specular", "grey"))
     prov = pixels.attrs["provenance"]
     W, H = int(prov["width"]), int(prov["height"])
     imgs = images(pixels, W, H)
@@ -121,7 +122,8 @@ def draw_point(results: Path, figures: Path) -> list:
     """The torus under the point light: ``torus_point_methods`` (every light method's 8-bit
     image) and ``torus_point_diff`` (each one's diffuse term minus per-pixel shading's, on a
     symmetric scale of its own, printed)."""
-    pixels = provenance.read_table(Path(results) / "torus_point_pixels.parquet")
+    pixels = provenance.read_table(Path(results) / "torus_point_pixels.parquet",
+                                   columns=("light_method", "x", "y", "grey", "diffuse"))
     prov = pixels.attrs["provenance"]
     W, H = int(prov["width"]), int(prov["height"])
     lms = list(dict.fromkeys(pixels.light_method))
