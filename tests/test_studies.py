@@ -61,7 +61,7 @@ def test_remedies_remove_what_they_claim(backend):
 def drift_quick(tmp_path_factory):
     """The quick drift sweep of every registered method (the remedies are not declared)."""
     out = tmp_path_factory.mktemp("drift")
-    return run("drift", out, quick=True, workers=2, progress=False, select={"variant": set(METHODS)})
+    return run("drift", out, quick=True, workers=0, progress=False, select={"variant": set(METHODS)})
 
 
 def test_quick_sweep_holds_every_declared_bound(drift_quick):
