@@ -40,7 +40,7 @@ here too: ``form_of``, ``form_curve``, ``two_term``, ``kernel_curve``, ``MpArray
 from __future__ import annotations
 
 import dataclasses
-import functools
+import threading
 from typing import NamedTuple
 
 import mpmath
@@ -63,18 +63,21 @@ def default_precision(fmt: Format) -> int:
 def context(prec: int):
     """A private mpmath context at ``prec`` bits (never the global ``mp``).
 
-    One per precision, shared by every caller: building one (``mp.clone()``) costs about
-    2.5 ms, more than many of the evaluations it serves. Nothing here changes a context's
-    precision after it is made, and a caller must not either (``workprec`` included):
-    for another precision ask for another context."""
-    return _context(int(prec))
+    One per precision and thread, reused: building one (``mp.clone()``) costs about
+    2.5 ms, more than many of the evaluations it serves. Per thread, because mpmath's
+    own functions may raise a context's precision for a while and set it back (a dask
+    worker's threads would otherwise see each other's); a caller must not change it
+    (for another precision, ask for another context)."""
+    prec = int(prec)
+    made = _CONTEXTS.__dict__.setdefault("by_prec", {})
+    if prec not in made:
+        ctx = mpmath.mp.clone()
+        ctx.prec = prec
+        made[prec] = ctx
+    return made[prec]
 
 
-@functools.lru_cache(maxsize=64)
-def _context(prec: int):
-    ctx = mpmath.mp.clone()
-    ctx.prec = prec
-    return ctx
+_CONTEXTS = threading.local()
 
 
 def _vec(ctx, row):

@@ -41,8 +41,8 @@ Gentleman, Computer Journal 12(2), 1969, for its error), here in exact arithmeti
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
-from functools import lru_cache
 
 import mpmath
 import numpy as np
@@ -61,11 +61,17 @@ def frac_bits(prec: int, k: int) -> int:
     return int(prec) + 3 * int(k).bit_length() + SHRINK_BITS + 8
 
 
-@lru_cache(maxsize=64)
 def _context(prec: int):
-    ctx = mpmath.mp.clone()
-    ctx.prec = prec
-    return ctx
+    """A private mpmath context at ``prec`` bits, one per thread (``truth.context``'s reason)."""
+    made = _CONTEXTS.__dict__.setdefault("by_prec", {})
+    if prec not in made:
+        ctx = mpmath.mp.clone()
+        ctx.prec = prec
+        made[prec] = ctx
+    return made[prec]
+
+
+_CONTEXTS = threading.local()
 
 
 @dataclass(frozen=True)

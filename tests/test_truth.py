@@ -22,6 +22,20 @@ def test_private_context_leaves_global_mp_alone():
     assert mpmath.mp.prec == before
 
 
+def test_contexts_are_one_per_precision_and_thread_and_never_the_global_one():
+    import threading
+
+    before = mpmath.mp.prec
+    a, b = truth.context(200), truth.context(256)
+    assert a is truth.context(200) and a is not b and (a.prec, b.prec) == (200, 256)
+    assert a is not mpmath.mp and mpmath.mp.prec == before
+    other = []
+    t = threading.Thread(target=lambda: other.append(truth.context(200)))
+    t.start()
+    t.join()
+    assert other[0] is not a and other[0].prec == 200      # another thread: its own
+
+
 def test_prec_below_four_times_format_is_refused():
     with pytest.raises(ValueError, match="prec"):
         truth.shade("slerp", [0, 0, 1], [1, 0, 0], [0, 0.6, 0.8], 4, dtype="float64", prec=200)
