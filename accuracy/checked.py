@@ -85,8 +85,12 @@ def prologue(dtype: str, normalize: bool):
     integer or (S,)), broadcast to (S,); lo, hi, the usability prefilter
     (``usability.prefilter``). Its own program: the values' program (``shading._jitted``,
     the pipeline itself) takes its outputs as arguments, so the values are the
-    pipeline's by construction (fused with it, XLA contracted float64's multiply-adds
-    differently).
+    pipeline's by construction. One program of the three is not: measured on 2026-12-24
+    (jax 0.10.2, an AMD EPYC with AVX-512), prologue, pipeline and epilogue compiled
+    together, even with ``lax.optimization_barrier`` around the pipeline's arguments and
+    results, gave other values in 32 of the 56 float32 and float64 cases tried (14
+    methods, two shapes: XLA contracts other multiply-adds), the same in bfloat16 and
+    float16; and it compiled no faster (0.2-0.6 s a shape either way).
     """
     import jax
     import jax.numpy as jnp
