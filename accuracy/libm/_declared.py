@@ -346,10 +346,26 @@ def declared_ulps(function: str, dtype, backend: str) -> float:
     (``implementation``: numpy's dispatch, the C library, jaxlib), else the record's
     ``declared_ulps_elsewhere``, which the documented worst cases bound."""
     rec = record(function, dtype, backend)
-    measured_on = rec.get("implementation")
-    if measured_on is not None and measured_on == implementation(function, dtype, backend):
+    if measured_here(function, dtype, backend):
         return float(rec["declared_ulps"])
     return float(rec.get("declared_ulps_elsewhere", rec["declared_ulps"]))
+
+
+def measured_here(function: str, dtype, backend: str) -> bool:
+    """Whether ``declared_ulps`` gives the measured bound here: this process runs the very
+    implementation the record was measured on (else the documented worst cases + 1 ulp)."""
+    measured_on = record(function, dtype, backend).get("implementation")
+    return measured_on is not None and measured_on == implementation(function, dtype, backend)
+
+
+def in_force(dtype, backend: str) -> str:
+    """Which declarations an analysis in ``dtype`` on ``backend`` uses here, in words: for a
+    results table's rows (a bound on a machine whose loops nobody measured is looser)."""
+    fns = [f for f in FUNCTIONS if f in ("sqrt", "acos", "atan2", "cos", "sin")]
+    other = [f for f in fns if not measured_here(f, dtype, backend)]
+    if not other:
+        return "measured"
+    return f"documented worst case + 1 ulp for {', '.join(other)} (not the implementation measured)"
 
 
 def declared_abs_floor(function: str, dtype, backend: str) -> float:

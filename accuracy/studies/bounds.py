@@ -134,7 +134,11 @@ def run_chunk(params, cache) -> pd.DataFrame:
     df["scanlines"] = int(params["scanlines"])
     df["truth_prec"] = prec
     df["unit_roundoff"] = resolve_dtype(dtype).unit_roundoff
+    from .. import libm
     df["model"] = "ball arithmetic, per-operation (1+d)+h, libm declared errors"
+    # which declarations were in force, per arithmetic: measured, or the documented worst
+    # cases where this machine's loops are not the ones measured (the bound is looser there)
+    df["libm"] = df.arithmetic.map({a: libm.in_force(dtype, a) for a in ("numpy", "jax")})
     return df
 
 

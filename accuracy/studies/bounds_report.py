@@ -70,6 +70,7 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           "functions at their measured, declared errors (`accuracy/data/libm_errors.json`). Nothing in it "
           "is fitted. The designs are the corners of `accuracy.samples.corners` (random; theta from 4u to "
           f"30 sqrt(u); theta within 64u of pi; the light along Nt) on fresh seeds, k in {ks}.\n",
+          _libm_note(t),
           "## Soundness and tightness\n",
           "`cases`: scanlines x k x design; `over`: cases with a sample whose measured error exceeds the "
           "bound (must be 0); `infinite`: cases whose bound is not finite somewhere (sound, and no "
@@ -232,3 +233,20 @@ def conclusions(s: pd.DataFrame, adv: pd.DataFrame | None = None) -> str:
         parts = [f"`{r.method}` {fmt_num(r.median_tightness)}" for r in g[g.arithmetic == "numpy"].itertuples()]
         lines.append(f"- {dt}, numpy arithmetic, median bound / measured: " + ", ".join(parts) + ".")
     return "\n".join(lines) + "\n" + tightness_note(s, adv if adv is not None else pd.DataFrame())
+
+
+def _libm_note(t) -> str:
+    """Which library-function declarations the bounds used, from the rows (``libm``): the
+    measured ones, or the documented worst cases where the sweep's machine runs loops
+    nobody measured (a looser bound, as sound)."""
+    if "libm" not in t:
+        return ""
+    rows = t[t.design != "adversarial"] if "design" in t else t
+    got = sorted(set(zip(rows.dtype, rows.arithmetic, rows.libm)))
+    if all(v == "measured" for _, _, v in got):
+        return "The library functions entered at their measured errors in every format and arithmetic.\n"
+    parts = "; ".join(f"{d} {a}: {v}" for d, a, v in got)
+    return ("The library functions entered at the errors `accuracy.libm.declared_ulps` gives on the sweep's "
+            "machine, where its numpy or jaxlib loops are not those measured (another SIMD dispatch, "
+            "another CPU) the documented worst case plus one ulp, which makes the bound looser there "
+            f"(as sound): {parts}.\n")
