@@ -243,3 +243,8 @@ def test_bounds_study_holds_the_closed_forms_and_the_search_stays_under_them(tmp
     assert tmp_path / "paper" / "bounds.md" in paths
     assert "| slerp | float32 |" in md and "| reinsch | float32 |" in md and "The target, median bound" in md
     assert all((tmp_path / "figures" / f"{f}.png").exists() for f in bounds.FIGURES)
+    # which library-function declarations the bounds used: recorded per row, said in the report
+    from accuracy import libm
+    for (dt, ar), g in table[table.design != "adversarial"].groupby(["dtype", "arithmetic"]):
+        assert set(g.libm) == {libm.in_force(dt, ar)}
+    assert ("at their measured errors in every format" in md) == (set(table.libm.dropna()) == {"measured"})
