@@ -68,54 +68,61 @@ def test_closed_form_holds_on_unseen_corners(truth_cache, dtype, k):
 
 
 # Recorded bounds (u of the format) at fixed configurations: the closed form's value, as
-# derived; not fitted to any measurement. A kernel or setup change that makes a bound grow
-# by more than 1 % fails here, and the new value must be recorded on purpose.
+# derived; not fitted to any measurement. Two values a configuration: with the library
+# functions at their measured errors (the implementation measured: accuracy/data/
+# libm_errors.json), and at the documented worst cases + 1 ulp (any other implementation).
+# A change that moves a bound by more than 1 % either way fails here: a growth is a kernel
+# or setup made less accurate, a fall a derivation changed; either is re-recorded on
+# purpose. Re-recorded on 2026-12-24 (the earlier values mixed the two paths: demoivre's
+# 6163.85 u was the unmeasured one).
 RECORDED = {
-    # (method, dtype, backend, k, theta): bound / u
-    ("gouraud", "float32", "numpy", 16, 1.0): 14.00,
-    ("phong", "float32", "jax", 16, 1.0): 18.55,
-    ("slerp", "float32", "numpy", 16, 1.0): 77.82,
-    ("demoivre", "float32", "jax", 1024, 1.0): 6163.85,
-    ("chebyshev", "float64", "numpy", 64, 0.5): 28335.36,
-    ("reinsch", "float32", "jax", 1024, 1.0): 1623.29,
-    ("singleton", "float32", "numpy", 1024, 1.0): 1524.38,
+    # (method, dtype, backend, k, theta): (bound / u measured, bound / u unmeasured)
+    ("gouraud", "float32", "numpy", 16, 1.0): (14.00, 14.00),
+    ("phong", "float32", "jax", 16, 1.0): (18.55, 18.55),
+    ("slerp", "float32", "numpy", 16, 1.0): (65.35, 87.82),
+    ("demoivre", "float32", "jax", 1024, 1.0): (4111.39, 6164.29),
+    ("chebyshev", "float64", "numpy", 64, 0.5): (28331.63, 48817.86),
+    ("reinsch", "float32", "jax", 1024, 1.0): (1616.81, 1624.81),
+    ("singleton", "float32", "numpy", 1024, 1.0): (1513.94, 1529.30),
 }
 
 
-@pytest.fixture
-def measured_libm(monkeypatch):
-    """The library functions at their measured errors whatever this CPU is.
-
-    ``libm.declared_ulps`` gives the measured bound only where this process runs the very
-    implementation measured (numpy's SIMD dispatch, the CPU's flags, the C library,
-    jaxlib); anywhere else the documented worst cases plus an ulp, which are larger. The
-    recorded values are the derivation's at the measured errors, so a machine whose numpy
-    dispatches other loops (AVX-512's, say) must not read as a bound that grew: here every
-    record's own implementation is taken to be this one's."""
+def _libm_as(monkeypatch, measured: bool):
+    """The library functions at their measured errors (every record's implementation taken
+    to be this process's) or at the documented worst cases (none of them), whatever this
+    CPU is: ``libm.declared_ulps`` gives the measured bound only where this process runs
+    the very implementation measured (numpy's SIMD dispatch, the CPU's flags, the C
+    library, jaxlib), so without this a machine whose numpy dispatches other loops (this
+    AVX-512 EPYC's) reads as a bound that grew."""
     from accuracy.libm import _declared
 
     monkeypatch.setattr(_declared, "implementation",
-                        lambda f, d, b: _declared.record(f, d, b).get("implementation"))
+                        (lambda f, d, b: _declared.record(f, d, b).get("implementation")) if measured
+                        else (lambda f, d, b: {"unmeasured": True}))
+
+
+def _bound_u(key):
+    name, dtype, backend, k, theta = key
+    return float(METHODS[name].bound(dtype, k, np.array([theta]), backend=backend)[0]) / FORMATS[dtype].unit_roundoff
+
+
+@pytest.mark.parametrize("measured", [True, False], ids=["measured", "unmeasured"])
+@pytest.mark.parametrize("key", list(RECORDED))
+def test_bound_is_the_recorded_one(key, measured, monkeypatch):
+    _libm_as(monkeypatch, measured)
+    value, want = _bound_u(key), RECORDED[key][0 if measured else 1]
+    assert value <= want * 1.01, f"{key}: the bound grew to {value:.2f} u from {want} u"
+    assert value >= want * 0.99, f"{key}: the bound fell to {value:.2f} u from {want} u: re-record it"
 
 
 @pytest.mark.parametrize("key", list(RECORDED))
-def test_bound_does_not_grow(key, measured_libm):
-    name, dtype, backend, k, theta = key
-    value = float(METHODS[name].bound(dtype, k, np.array([theta]), backend=backend)[0]) / FORMATS[dtype].unit_roundoff
-    assert value <= RECORDED[key] * 1.01, f"{key}: the bound grew to {value:.2f} u from {RECORDED[key]} u"
-
-
-@pytest.mark.parametrize("key", list(RECORDED))
-def test_elsewhere_the_bound_is_the_documented_worst_case(key, monkeypatch):
-    """On an implementation nobody measured the library functions enter at the documented
-    worst cases plus an ulp (``declared_ulps_elsewhere`` >= the measured declaration), so the
-    bound there is at least the recorded one: never below it."""
-    from accuracy.libm import _declared
-
-    name, dtype, backend, k, theta = key
-    monkeypatch.setattr(_declared, "implementation", lambda f, d, b: {"unmeasured": True})
-    value = float(METHODS[name].bound(dtype, k, np.array([theta]), backend=backend)[0]) / FORMATS[dtype].unit_roundoff
-    assert value >= RECORDED[key] * 0.99, (key, value)
+def test_unmeasured_libm_never_gives_a_smaller_bound(key, monkeypatch):
+    """The bound is monotone in the library functions' declared errors: the documented worst
+    cases (>= every measured one) never give less than the measured errors do."""
+    _libm_as(monkeypatch, True)
+    measured = _bound_u(key)
+    _libm_as(monkeypatch, False)
+    assert _bound_u(key) >= measured
 
 
 def test_terms_are_named_finite_and_sum_to_the_bound():

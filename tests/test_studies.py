@@ -59,7 +59,8 @@ def test_remedies_remove_what_they_claim(backend):
 
 @pytest.fixture(scope="module")
 def drift_quick(tmp_path_factory):
-    """The quick drift sweep of every registered method (the remedies are not declared)."""
+    """The quick drift sweep of every registered method (the remedies are not declared), in
+    this process (inside an xdist worker, spawned workers would only re-import)."""
     out = tmp_path_factory.mktemp("drift")
     return run("drift", out, quick=True, workers=0, progress=False, select={"variant": set(METHODS)})
 

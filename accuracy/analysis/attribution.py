@@ -26,6 +26,7 @@ the default ``bound`` does none of it.
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 from dataclasses import dataclass
@@ -50,9 +51,15 @@ def _site():
     while f is not None:
         fn = f.f_code.co_filename
         if fn.startswith(_PKG) and not fn.startswith(_SKIP) and f.f_code.co_name != "<lambda>":
-            return os.path.relpath(fn, _PKG).replace(os.sep, "/"), f.f_code.co_name
+            return _rel(fn), f.f_code.co_name
         f = f.f_back
     return "?", "?"
+
+
+@functools.lru_cache(maxsize=None)
+def _rel(fn: str) -> str:
+    """A source file's path under accuracy/ (once a file: this runs at every operation)."""
+    return os.path.relpath(fn, _PKG).replace(os.sep, "/")
 
 
 def name(rel: str, func: str, kind: str) -> str:

@@ -233,6 +233,12 @@ def _candidates(J):
     return out
 
 
+def _bc(a, shape):
+    """``np.broadcast_to`` where it does something (the step loop calls it a dozen times a
+    step, mostly on arrays already of that shape)."""
+    return a if getattr(a, "shape", None) == shape else np.broadcast_to(a, shape)
+
+
 def _probe(step, carry):
     """The step on a carry: (new carry's two balls, output)."""
     (c1, c2), y = step(carry)
@@ -269,7 +275,7 @@ def recur(step, init, length):
                 return componentwise(step, init, length)
         except ValueError:
             return componentwise(step, init, length)
-        bc = lambda a: np.broadcast_to(a, P)          # noqa: E731
+        bc = lambda a: _bc(a, P)          # noqa: E731
         # J and L in float64 (the norm's algebra); where the centres are wider (long double,
         # ``ball.Model.centre``) the difference joins the radii: |A - J64| <= R + |J - J64|
         Jc = _mat([[bc(p1[0].m), bc(p2[0].m)], [bc(p1[1].m), bc(p2[1].m)]])
@@ -277,7 +283,7 @@ def recur(step, init, length):
         cut = _up(np.abs(Jc - J).astype(np.float64))
         Rr = _mat([[bc(p1[0].r), bc(p2[0].r)], [bc(p1[1].r), bc(p2[1].r)]]) + cut
         Re = _mat([[bc(p1[0].e), bc(p2[0].e)], [bc(p1[1].e), bc(p2[1].e)]]) + cut
-        by = lambda a: np.broadcast_to(a, Y)          # noqa: E731
+        by = lambda a: _bc(a, Y)          # noqa: E731
         L1c, L2c = by(p1[2].m), by(p2[2].m)
         L1, L2 = L1c.astype(np.float64), L2c.astype(np.float64)
         cut1, cut2 = _up(np.abs(L1c - L1).astype(np.float64)), _up(np.abs(L2c - L2).astype(np.float64))
@@ -333,8 +339,8 @@ def recur(step, init, length):
             yr = _up(lin_r + dyr + qy.r + Hy)
             ye = _up(lin_e + dye + qy.e)
             # the carry: in the norm, D_{n+1} <= G D_n + || |S| (loc + H) ||, and componentwise
-            l1r, l2r = np.broadcast_to(q1.r, P) + H1, np.broadcast_to(q2.r, P) + H2
-            l1e, l2e = np.broadcast_to(q1.e, P), np.broadcast_to(q2.e, P)
+            l1r, l2r = _bc(q1.r, P) + H1, _bc(q2.r, P) + H2
+            l1e, l2e = _bc(q1.e, P), _bc(q2.e, P)
             nDr = _usable(_up(N.gr * Dr + N.of(l1r, l2r)), usable)
             nDe = _usable(_up(N.ge * De + N.of(l1e, l2e)), usable)
             c1r = _up(Ar[0, 0] * w1r + Ar[0, 1] * w2r + l1r)
@@ -345,8 +351,8 @@ def recur(step, init, length):
             w1r, w2r = np.minimum(c1r, _up(rows0 * nDr)), np.minimum(c2r, _up(rows1 * nDr))
             w1e, w2e = np.minimum(c1e, _up(rows0 * nDe)), np.minimum(c2e, _up(rows1 * nDe))
             Dr, De = np.minimum(nDr, N.of(w1r, w2r)), np.minimum(nDe, N.of(w1e, w2e))
-            outs.append(Ball(np.broadcast_to(qy.m, Y), yr, ye, model))
-            m1, m2 = np.broadcast_to(q1.m, P), np.broadcast_to(q2.m, P)
+            outs.append(Ball(_bc(qy.m, Y), yr, ye, model))
+            m1, m2 = _bc(q1.m, P), _bc(q2.m, P)
     return outs
 
 

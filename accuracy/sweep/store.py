@@ -157,10 +157,12 @@ def clean_stale(out) -> int:
 def _constant_columns(schema) -> list:
     """The string columns ``provenance.write_table`` adds to every row of a chunk (its
     provenance: the machine, versions, sweep parameters, code hash ...) with the chunk's
-    id and study: constant within a chunk, so read as categories, not one string a row."""
+    id and study, and the studies' own constant descriptions (the bounds study's rounding
+    ``model`` and ``libm`` declarations): constant within a chunk, so read as categories,
+    not one string a row (the full bounds grid has 15.6 million rows)."""
     import pyarrow as pa
 
-    keep = set(provenance.CONSTANT_COLUMNS) | {"study", "chunk"}
+    keep = set(provenance.CONSTANT_COLUMNS) | {"study", "chunk", "model", "libm"}
     return [f.name for f in schema if f.name in keep and (pa.types.is_string(f.type) or pa.types.is_large_string(f.type))]
 
 
