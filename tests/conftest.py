@@ -5,20 +5,21 @@
 - a Hypothesis profile sized for CI, derandomized so that CI on a given commit runs the
   same examples every time; ``HYPOTHESIS_PROFILE=thorough`` draws 300 fresh random
   examples a test, the search for new counterexamples (run it before a change lands);
-- JAX's persistent compilation cache in ``.jax_cache/`` at the checkout's root (ignored by
-  git), shared by the xdist workers and the subprocesses the CLI tests start (the variables
-  are inherited): most of the suite's time is XLA compiling small programs, and many are
-  the same program in several processes. The cache key is the program, the compile
-  options and jax's versions, so a cached executable is the one a compile would give
-  (bitwise the same values). ``JAX_COMPILATION_CACHE_DIR`` set already is respected;
-  set to an empty string it turns the cache off.
+- on request (``ACCURACY_JAX_CACHE=1``), JAX's persistent compilation cache in
+  ``.jax_cache/`` at the checkout's root (ignored by git), shared by the xdist workers and
+  the subprocesses the CLI tests start: a second run reuses every compiled program. Off by
+  default: on a clean checkout it saved about 10 s of 5 min, jax writes its entries
+  without an atomic rename (two processes meeting on one entry warn, and some tests make
+  warnings errors), and on some CPUs jax rejects its own cached executables (jax issue
+  38445). ``JAX_COMPILATION_CACHE_DIR`` set already is respected.
 """
 
 import os
 from pathlib import Path
 
-os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", str(Path(__file__).resolve().parent.parent / ".jax_cache"))
-if os.environ["JAX_COMPILATION_CACHE_DIR"]:
+if os.environ.get("ACCURACY_JAX_CACHE") == "1":
+    os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", str(Path(__file__).resolve().parent.parent / ".jax_cache"))
+if os.environ.get("JAX_COMPILATION_CACHE_DIR"):
     os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
     os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "0")
 
