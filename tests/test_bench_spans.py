@@ -87,6 +87,10 @@ TINY = dict(span_k=(1, 7, 1024), span_pixels=512, span_repeats=1, span_setups=("
             dtypes=("float32",), backends=("jax", "numpy"), input_sets=2)
 
 
+# the tests reading the module's short-span run share one xdist worker: it runs once
+ON_ONE_WORKER = pytest.mark.xdist_group("short_spans")
+
+
 @pytest.fixture(scope="module")
 def short():
     cfg = BenchConfig(**TINY)
@@ -97,6 +101,7 @@ def run_tiny(cfg):
     return short_spans.run_short_spans(cfg, ("demoivre", "phong"), log=lambda *_: None)
 
 
+@ON_ONE_WORKER
 def test_short_span_records_are_well_formed(short):
     c = short["config"]
     assert c["seed"] == 0 and c["span_k"] == [1, 7, 1024] and c["methods"] == ["demoivre", "phong"]
@@ -138,6 +143,7 @@ def test_short_span_records_are_well_formed(short):
     json.dumps(short, allow_nan=True)          # the JSON file holds it
 
 
+@ON_ONE_WORKER
 def test_numpy_operation_costs(short):
     """Every format's multiply cost and every setup's operation count; the counts are the
     jaxpr's floating-point primitives of the same code: acos's setup is a few operations
@@ -154,6 +160,7 @@ def test_numpy_operation_costs(short):
     assert float_ops("halving:3", "float32") < float_ops("halving:4", "float32")   # one more halving
 
 
+@ON_ONE_WORKER
 def test_cheapest_setup_and_target_follow_the_data(short):
     t = targets.TARGETS["accurate_setup"]
     acc = short["setup_accuracy"]
@@ -189,6 +196,7 @@ def test_target_is_judged_at_k7_against_1024():
         pipe - by[("kernel", 7)]["ns_per_scanline"] - by[("fields", 7)]["ns_per_scanline"])
 
 
+@ON_ONE_WORKER
 def test_report_reads_the_targets_and_draws_the_figure(short, tmp_path):
     from accuracy.bench.figure import ns_per_pixel_figure
 

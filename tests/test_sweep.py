@@ -37,9 +37,11 @@ from accuracy.sweep.runner import STUDIES, load_study, parse_select, run, run_ta
 
 REPO = Path(accuracy.__file__).resolve().parents[1]
 
-# A small part of the quick drift grid: three methods in float32, every quick k.
-SELECT = {"variant": {"demoivre", "reinsch", "gouraud"}, "dtype": {"float32"}}
-SELECT_ARGS = ["--select", "variant=demoivre,reinsch,gouraud", "--select", "dtype=float32"]
+# A small part of the quick drift grid: three methods in float32, every quick k (a
+# recurrence, a direct method, an interpolation of intensities; none of the four whose
+# chunks also attribute the derived bound, drift.DECOMPOSED, which cost seconds a chunk)
+SELECT = {"variant": {"demoivre-prefix", "slerp", "gouraud"}, "dtype": {"float32"}}
+SELECT_ARGS = ["--select", "variant=demoivre-prefix,slerp,gouraud", "--select", "dtype=float32"]
 # provenance columns say where a row was made, not what was measured
 PROVENANCE = {"git_commit", "git_dirty", "versions", "xla_flags", "machine", "native", "sweep_params", "sweep",
               "code_hash"}
@@ -176,11 +178,12 @@ def test_dask_scheduler_address_runs_the_same_chunks(tmp_path):
     pd.testing.assert_frame_equal(measured(ref), measured(remote))
 
 
-# The resumption test: De Moivre and Gouraud in float32 and float16 (float16 runs as a
-# native kernel on a CPU with AVX512-FP16 and through XLA's float32 elsewhere: the
-# values differ between such machines, but a run and its resumption on one machine agree)
-RESUME = {"variant": {"demoivre", "gouraud"}, "dtype": {"float32", "float16"}}
-RESUME_ARGS = ["--select", "variant=demoivre,gouraud", "--select", "dtype=float32,float16"]
+# The resumption test: De Moivre's parallel prefix and Gouraud in float32 and float16
+# (float16 runs as a native kernel on a CPU with AVX512-FP16 and through XLA's float32
+# elsewhere: the values differ between such machines, but a run and its resumption on one
+# machine agree)
+RESUME = {"variant": {"demoivre-prefix", "gouraud"}, "dtype": {"float32", "float16"}}
+RESUME_ARGS = ["--select", "variant=demoivre-prefix,gouraud", "--select", "dtype=float32,float16"]
 
 
 def _cli(out, *extra, select=RESUME_ARGS):
@@ -229,6 +232,10 @@ def _snapshot(*dirs) -> dict:
     return snap
 
 
+# the tests reading quick_cli_run share one xdist worker, so that its sweep runs once
+ON_ONE_WORKER = pytest.mark.xdist_group("quick_cli_run")
+
+
 @pytest.fixture(scope="module")
 def quick_cli_run(tmp_path_factory):
     """``accuracy sweep drift --quick --out OUT`` (two chunks, with the report), run from an
@@ -245,6 +252,7 @@ def quick_cli_run(tmp_path_factory):
     return {"res": res, "cwd": cwd, "out": out, "before": before, "after": _snapshot(*committed)}
 
 
+@ON_ONE_WORKER
 def test_quick_sweep_writes_only_under_its_out(quick_cli_run):
     r = quick_cli_run
     assert r["res"].returncode == 0, r["res"].stderr
@@ -260,6 +268,7 @@ def test_quick_sweep_writes_only_under_its_out(quick_cli_run):
         assert _report.written_grid(p) == "quick", p
 
 
+@ON_ONE_WORKER
 def test_selected_run_says_it_covers_part_of_the_grid(quick_cli_run):
     out, sel = quick_cli_run["out"], "dtype=float32;variant=demoivre,gouraud"
     for p in [out / "paper" / "drift.md", *(out / "figures").glob("*.png")]:
@@ -322,6 +331,7 @@ def test_selected_report_never_overwrites_a_whole_grid_one(tmp_path):
     assert _report.written_stamp(md) == {"grid": "quick", "select": "variant=gouraud"}
 
 
+@ON_ONE_WORKER
 def test_quick_report_has_the_committed_full_grid_section(quick_cli_run, tmp_path):
     for name in ("drift_summary", "drift_exponents", "drift_k_limits", "small_angle_best_eps",
                  "small_angle_setups", "small_angle_near_pi", "trig_free_pareto"):
@@ -374,6 +384,7 @@ def _says_where_the_full_tables_come_from(text, study, names, results=REPO / "re
 
 
 @pytest.mark.filterwarnings("ignore:No artists with labels")
+@ON_ONE_WORKER
 def test_full_grid_section_never_quotes_the_full_tables_ulps(quick_cli_run, tmp_path):
     import pyarrow as pa
     import pyarrow.parquet as pq
