@@ -74,6 +74,21 @@ def test_every_study_grid_is_well_formed():
             assert len({c.id for c in chunks}) == len(chunks) > 0
 
 
+def test_a_chunk_without_rows_leaves_the_columns_types(tmp_path):
+    # a chunk whose cases were all refused has no rows; read with the others, the table's
+    # columns keep their types (an empty frame's object columns made them all object)
+    code = "c0de" * 16
+    full = pd.DataFrame({"metric": ["max_abs", "over"], "k": [8, 8], "value": [1.0, 0.0]})
+    empty = pd.DataFrame([], columns=list(full.columns))          # as a study builds its rows
+    assert (empty.dtypes == object).all()
+    for i, df in (("t-000", full), ("t-001", empty), ("t-002", full)):
+        store.write_chunk(tmp_path, code, "t", i, df, {"a": i})
+    back = store.read_chunks(tmp_path, code, ["t-000", "t-001", "t-002"])
+    assert len(back) == 4 and back["value"].dtype == np.float64 and back["k"].dtype == np.int64
+    alone = store.read_chunks(tmp_path, code, ["t-001"])
+    assert len(alone) == 0 and list(alone.columns[:3]) == list(full.columns)
+
+
 def test_chunk_files_are_atomic_and_stale_temporaries_removed(tmp_path):
     df = pd.DataFrame({"metric": ["max_abs"], "value": [1.0]})
     code = "c0de" * 16

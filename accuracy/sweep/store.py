@@ -188,6 +188,10 @@ def read_chunks(out, code: str, ids) -> pd.DataFrame:
         raise DamagedChunk(bad)
     if not frames:
         return pd.DataFrame()
+    # a chunk may have no rows (the bounds study's cases all refused, e.g. bishop-weimer
+    # overflowing float16): its columns read as object, and concatenated with the others
+    # they would make every study column object (the report's isfinite then fails)
+    frames = [f for f in frames if len(f)] or frames[:1]
     cats = [c for c in frames[0].columns if isinstance(frames[0][c].dtype, pd.CategoricalDtype)
             and all(c in f.columns and isinstance(f[c].dtype, pd.CategoricalDtype) for f in frames)]
     def as_str(col):      # categories of one dtype (a chunk's may read as object, another's as str)
