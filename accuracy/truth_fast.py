@@ -41,7 +41,6 @@ Gentleman, Computer Journal 12(2), 1969, for its error), here in exact arithmeti
 from __future__ import annotations
 
 import math
-import threading
 from dataclasses import dataclass
 
 import mpmath
@@ -62,16 +61,11 @@ def frac_bits(prec: int, k: int) -> int:
 
 
 def _context(prec: int):
-    """A private mpmath context at ``prec`` bits, one per thread (``truth.context``'s reason)."""
-    made = _CONTEXTS.__dict__.setdefault("by_prec", {})
-    if prec not in made:
-        ctx = mpmath.mp.clone()
-        ctx.prec = prec
-        made[prec] = ctx
-    return made[prec]
+    """``truth.context``: a private mpmath context at ``prec`` bits, one per precision and thread
+    (imported here at the call: ``accuracy.truth`` imports this module)."""
+    from .truth import context
 
-
-_CONTEXTS = threading.local()
+    return context(prec)
 
 
 @dataclass(frozen=True)
