@@ -100,8 +100,9 @@ def _radius(x):
 
 
 def _acc(a, b):
-    """a + b, in place into a where the shapes allow."""
-    if a.shape == np.broadcast_shapes(a.shape, np.shape(b)):
+    """a + b, in place into a where the shapes allow (b of a's shape or a scalar: at once)."""
+    sb = np.shape(b)
+    if sb == a.shape or sb == () or a.shape == np.broadcast_shapes(a.shape, sb):
         a += b
         return a
     return a + b
@@ -218,18 +219,19 @@ class Ball:
         # tests run on the centre in its own type: a long double centre below float64's
         # range is not zero (its float64 cast would be)
         low = am <= (r + tiny) * UP
-        nonzero = (am > 0) | (r > 0)
-        am = am.astype(np.float64)      # rounded to nearest: within the UP margin
+        amc = am
+        am = am.astype(np.float64, copy=False)      # rounded to nearest: within the UP margin
         rn = r + am * uc
         if u:
             # (1 + u_c) rounds to 1 in float64: UP's margin covers the centre's rounding
             rn = _acc(rn, u * binade((am + r) * UP))
         en = _acc(am * uc, e) if rounded else e + 0.0
         if low.any():
+            nonzero = (amc > 0) | (r > 0)
             rn = _acc(rn, np.where(low & nonzero, tiny, 0.0))
         # the centre's subnormal spacing where it underflows (a power-of-two scaling is
         # exact above that)
-        sub = np.abs(m) < self.model.tiny_c
+        sub = amc < self.model.tiny_c
         if sub.any():
             c = np.where(sub, float(max(self.model.sub_c, 2.0 ** -1074)), 0.0)
             rn, en = _acc(rn, c), _acc(en, c)

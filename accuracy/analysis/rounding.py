@@ -11,6 +11,7 @@ centres are carried in; ``model(fmt, backend)`` makes one.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,17 +30,19 @@ class Model:
     # the centres' type (float64, or long double for the float64 format where it is wider)
     centre: object = np.float64
 
-    @property
+    # the centres' constants, read at every rounding (a frozen dataclass still has a
+    # __dict__, where functools.cached_property keeps them)
+    @functools.cached_property
     def uc(self) -> float:
         """The centres' unit roundoff."""
         return float(np.finfo(self.centre).eps) / 2
 
-    @property
+    @functools.cached_property
     def tiny_c(self):
         """The centres' smallest normal, and (``sub_c``) their subnormal spacing."""
         return np.finfo(self.centre).tiny
 
-    @property
+    @functools.cached_property
     def sub_c(self):
         return np.finfo(self.centre).smallest_subnormal
 
