@@ -88,8 +88,12 @@ def _curve(t0):
         (Phong's exact sample, ``truth_forms.phong_sample``)."""
         na, nb, w = f["na"], f["nb"], f["w"]
         c0, c1, c2 = ctx.taylor(lambda t: phong_sample(ctx, na, nb, w, t), ctx.mpf(t0), 2)
-        vals = [c0 + c1 * (ctx.mpf(n) / k - t0) + c2 * (ctx.mpf(n) / k - t0) ** 2 for n in range(k + 1)]
-        return [min(max(v, ctx.mpf(-1)), ctx.mpf(1)) for v in vals]
+        one, kk = ctx.mpf(1), ctx.mpf(k)
+        out = []
+        for n in range(k + 1):
+            x = n / kk - t0
+            out.append(min(max(c0 + x * (c1 + x * c2), -one), one))     # Horner's form
+        return out
     return curve
 
 
