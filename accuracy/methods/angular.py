@@ -70,13 +70,17 @@ def exact_curve(f, k, ctx, fmt, n=DEFAULT_N):
     table = cos_table(n)
     r = ctx.sqrt(f["wa"] ** 2 + f["wt"] ** 2)
     alpha = ctx.atan2(f["wt"], f["wa"])
+    two_pi, half, phi = 2 * ctx.mpf(pi_f), ctx.mpf(0.5), f["phi"]
+    entry = {}          # the table's entries met, r T(i), made once each
     out = []
     for j in range(k + 1):
-        a = abs(j * f["phi"] - alpha)
+        a = abs(j * phi - alpha)
         if a > pi_f:
-            a = 2 * ctx.mpf(pi_f) - a
-        i = min(max(int(ctx.floor(a * s_f + ctx.mpf(0.5))), 0), n - 1)
-        out.append(r * ctx.mpf(table[i].numerator) / table[i].denominator)
+            a = two_pi - a
+        i = min(max(int(ctx.floor(a * s_f + half)), 0), n - 1)
+        if i not in entry:
+            entry[i] = r * ctx.mpf(table[i].numerator) / table[i].denominator
+        out.append(entry[i])
     return out
 
 
