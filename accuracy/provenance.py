@@ -119,6 +119,26 @@ def _column_value(v):
     return v
 
 
+CONSTANT_BLOCK = 1 << 15      # rows of one block of a constant column (``_constant_column``)
+
+
+def _constant_column(value, n: int):
+    """A column of ``n`` rows all ``value``, as arrow would convert it from pandas (strings
+    as large_string), built by arrow and not by pandas: with its arrow-backed strings a
+    scalar column costs pandas tens of ms on a large table. One block of rows is made and
+    the column is that block repeated, as chunks sharing its buffers: a provenance string
+    (the versions' JSON, a few hundred bytes) copied a row would cost 3 s on the quick
+    torus's pixel tables. The parquet file is the same bytes either way."""
+    import pyarrow as pa
+
+    one = pa.array([value])
+    if pa.types.is_string(one.type):
+        one = one.cast(pa.large_string())
+    block = one.take(pa.array(np.zeros(min(n, CONSTANT_BLOCK), np.int32)))
+    full, rest = divmod(n, len(block)) if n else (0, 0)
+    return pa.chunked_array([block] * full + ([block.slice(0, rest)] if rest else []), type=one.type)
+
+
 def write_table(df: pd.DataFrame, path, **provenance) -> Path:
     """Write ``df`` to parquet at ``path`` with ``collect(**provenance)`` attached.
 
@@ -131,15 +151,9 @@ def write_table(df: pd.DataFrame, path, **provenance) -> Path:
     path = Path(path)
     info = collect(**provenance)
     arrow = pa.Table.from_pandas(df, preserve_index=False)
-    # the constant columns built by arrow (one value taken n times), not by pandas: with
-    # its arrow-backed strings, a scalar column a row costs tens of ms on a large table
-    zeros = pa.array(np.zeros(arrow.num_rows, np.int32))
     for key, value in info.items():
         if key not in df.columns:
-            one = pa.array([_column_value(value)])
-            if pa.types.is_string(one.type):       # as pandas' strings convert: large_string
-                one = one.cast(pa.large_string())
-            arrow = arrow.append_column(key, one.take(zeros))
+            arrow = arrow.append_column(key, _constant_column(_column_value(value), arrow.num_rows))
     meta = dict(arrow.schema.metadata or {})
     meta[METADATA_KEY] = json.dumps(info, sort_keys=True, default=str).encode()
     arrow = arrow.replace_schema_metadata(meta)
