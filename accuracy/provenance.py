@@ -188,12 +188,31 @@ def read_provenance(path) -> dict:
     return json.loads(meta[METADATA_KEY])
 
 
+class Provenance(dict):
+    """A table's provenance as ``read_table`` attaches it (``df.attrs['provenance']``): a
+    dict that refuses changes, so that the deep copy pandas makes of a frame's attrs at
+    every operation on it can share it (``__deepcopy__``; on the quick reproduction's
+    tables those copies had cost about a second). Its nested values are the JSON's: read
+    them, do not change them."""
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def __reduce__(self):
+        return Provenance, (dict(self),)
+
+    def _refuse(self, *args, **kwargs):
+        raise TypeError("a table's provenance is read-only (copy it: dict(df.attrs['provenance']))")
+
+    __setitem__ = __delitem__ = __ior__ = clear = pop = popitem = setdefault = update = _refuse
+
+
 def read_table(path, columns=None) -> pd.DataFrame:
-    """A table written by ``write_table``, with its provenance in ``df.attrs['provenance']``;
-    ``columns``: only those (a large table's constant provenance columns are most of its
-    reading time, and all of them are in the provenance)."""
+    """A table written by ``write_table``, with its provenance in ``df.attrs['provenance']``
+    (a ``Provenance``); ``columns``: only those (a large table's constant provenance columns
+    are most of its reading time, and all of them are in the provenance)."""
     df = pd.read_parquet(path, columns=None if columns is None else list(columns))
-    df.attrs["provenance"] = read_provenance(path)
+    df.attrs["provenance"] = Provenance(read_provenance(path))
     return df
 
 

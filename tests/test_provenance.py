@@ -29,6 +29,33 @@ def test_round_trip_keeps_values_and_provenance(tmp_path):
     assert df["git_commit"].iloc[0] == info["git_commit"]
 
 
+@pytest.mark.parametrize("rows", [0, 1, provenance.CONSTANT_BLOCK, provenance.CONSTANT_BLOCK * 2 + 3])
+def test_constant_columns_have_every_row_at_any_length(tmp_path, rows):
+    # the constant columns are one block repeated (chunks sharing its buffers): every row
+    # holds the value, at lengths below, at and past the block, and the types are pandas'
+    df = pd.DataFrame({"value": np.arange(rows, dtype=np.float64)})
+    back = provenance.read_table(provenance.write_table(df, tmp_path / "t.parquet", seed=7, note="x" * 300))
+    assert len(back) == rows and (back["seed"] == 7).all() and (back["note"] == "x" * 300).all()
+    np.testing.assert_array_equal(back["value"], df["value"])
+
+
+def test_read_provenance_is_shared_by_derived_frames_and_read_only(tmp_path):
+    import copy
+    import pickle
+
+    df = provenance.read_table(provenance.write_table(_table(), tmp_path / "t.parquet", seed=7))
+    info = df.attrs["provenance"]
+    # pandas deep-copies attrs at every operation: the provenance is shared, not copied
+    assert copy.deepcopy(info) is info and df[df.value > 0].attrs["provenance"] is info
+    with pytest.raises(TypeError, match="read-only"):
+        info["seed"] = 8
+    with pytest.raises(TypeError, match="read-only"):
+        info.update(seed=8)
+    assert info["seed"] == 7 and dict(info)["seed"] == 7
+    back = pickle.loads(pickle.dumps(df))          # a frame sent to a worker keeps it
+    assert back.attrs["provenance"] == info and type(back.attrs["provenance"]) is type(info)
+
+
 def test_row_values_win_over_constant_provenance(tmp_path):
     # the table has per-row arithmetic; a run-wide arithmetic must not overwrite it
     path = provenance.write_table(_table(), tmp_path / "t.parquet", arithmetic="mixed")
