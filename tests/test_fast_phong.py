@@ -67,3 +67,29 @@ def test_same_refusals_as_the_rest():
             shade(name, [0, 0, 1], [0, 0, -1], [0, 0.6, 0.8], 4)
         with pytest.raises(ValueError, match="k"):
             shade(name, [0, 0, 1], [1, 0, 0], [0, 0.6, 0.8], 0)
+
+
+def test_exact_curves_are_the_textbook_polynomials():
+    # the exact curves are evaluated in a gathered (Horner) form; they are, to the working
+    # precision, the polynomials as their sources write them: Seiler's parabola in
+    # Lagrange's form through exact Phong at t = 0, 1/2, 1, Bishop & Weimer's degree-2
+    # Taylor polynomial about t0 (SIGGRAPH 1986) term by term
+    from accuracy.methods import bishop_weimer, quadratic
+    from accuracy.truth_forms import phong_sample
+
+    ctx = truth.context(160)
+    f = {"na": [ctx.mpf(0.6), ctx.mpf(0), ctx.mpf(0.8)], "nb": [ctx.mpf(0), ctx.mpf(1), ctx.mpf(0)],
+         "w": [ctx.mpf(0.3), ctx.mpf(-0.4), ctx.mpf(0.5)]}
+    k, tol = 37, ctx.mpf(2) ** -150
+    p0, pm, p1 = (phong_sample(ctx, f["na"], f["nb"], f["w"], ctx.mpf(t)) for t in (0, 0.5, 1))
+    got = quadratic.curve(f, k, ctx)
+    for n, v in enumerate(got):
+        t = ctx.mpf(n) / k
+        want = p0 * (1 - t) * (1 - 2 * t) + pm * 4 * t * (1 - t) + p1 * t * (2 * t - 1)
+        assert abs(v - want) <= tol, n
+    for t0, curve in ((0.5, bishop_weimer.curve_midpoint), (0, bishop_weimer.curve_start)):
+        c0, c1, c2 = ctx.taylor(lambda t: phong_sample(ctx, f["na"], f["nb"], f["w"], t), ctx.mpf(t0), 2)
+        for n, v in enumerate(curve(f, k, ctx)):
+            x = ctx.mpf(n) / k - t0
+            want = min(max(c0 + c1 * x + c2 * x ** 2, ctx.mpf(-1)), ctx.mpf(1))
+            assert abs(v - want) <= tol, (t0, n)
