@@ -113,6 +113,7 @@ def run_chunk(params, cache) -> pd.DataFrame:
             err = np.abs(got - exact)
             with np.errstate(divide="ignore", invalid="ignore"):
                 tight = np.where(err.max(axis=-1) > 0, b.max(axis=-1) / err.max(axis=-1), np.inf)
+                vs_analysis = closed / b.max(axis=-1)        # inf / inf where neither is finite: NaN
             for i in range(len(theta)):
                 base = dict(arithmetic=arith, k=k, scanline=i, theta=float(theta[i]))
                 rows += [dict(base, metric="over", value=float((err[i] > b[i]).sum())),
@@ -122,7 +123,7 @@ def run_chunk(params, cache) -> pd.DataFrame:
                          dict(base, metric="finite", value=float(np.isfinite(b[i]).all())),
                          dict(base, metric="closed", value=float(closed[i])),
                          dict(base, metric="closed_over", value=float(err[i].max() > closed[i])),
-                         dict(base, metric="closed_vs_analysis", value=float(closed[i] / b[i].max())),
+                         dict(base, metric="closed_vs_analysis", value=float(vs_analysis[i])),
                          dict(base, metric="prob", value=float(prob[i])),
                          dict(base, metric="prob_over", value=float(err[i].max() > prob[i]))]
     df = pd.DataFrame(rows, columns=["arithmetic", "k", "scanline", "theta", "metric", "value"])
