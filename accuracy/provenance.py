@@ -211,8 +211,17 @@ def read_table(path, columns=None) -> pd.DataFrame:
     """A table written by ``write_table``, with its provenance in ``df.attrs['provenance']``
     (a ``Provenance``); ``columns``: only those (a large table's constant provenance columns
     are most of its reading time, and all of them are in the provenance)."""
-    df = pd.read_parquet(path, columns=None if columns is None else list(columns))
-    df.attrs["provenance"] = Provenance(read_provenance(path))
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    info = read_provenance(path)
+    # the provenance's string columns (one value a file, written a row) read as categories:
+    # as strings, the versions' JSON and its like were most of a large table's reading
+    # time and memory (the quick torus's 1.3 million pixels: 4.4 s, as categories 0.25 s)
+    strings = [f.name for f in pq.read_schema(path)
+               if f.name in info and (pa.types.is_string(f.type) or pa.types.is_large_string(f.type))]
+    df = pd.read_parquet(path, columns=None if columns is None else list(columns), read_dictionary=strings)
+    df.attrs["provenance"] = Provenance(info)
     return df
 
 

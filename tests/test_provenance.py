@@ -37,6 +37,8 @@ def test_constant_columns_have_every_row_at_any_length(tmp_path, rows):
     back = provenance.read_table(provenance.write_table(df, tmp_path / "t.parquet", seed=7, note="x" * 300))
     assert len(back) == rows and (back["seed"] == 7).all() and (back["note"] == "x" * 300).all()
     np.testing.assert_array_equal(back["value"], df["value"])
+    # read back as categories (one string a file, not one a row), the table's own as written
+    assert isinstance(back["note"].dtype, pd.CategoricalDtype) and back["value"].dtype == np.float64
 
 
 def test_read_provenance_is_shared_by_derived_frames_and_read_only(tmp_path):
