@@ -209,7 +209,7 @@ class Provenance(dict):
 
 def read_table(path, columns=None) -> pd.DataFrame:
     """A table written by ``write_table``, with its provenance in ``df.attrs['provenance']``
-    (a ``Provenance``); ``columns``: only those (a large table's constant provenance columns
+    (a ``Provenance``) and its constant string columns as categoricals; ``columns``: only those (a large table's constant provenance columns
     are most of its reading time, and all of them are in the provenance)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
