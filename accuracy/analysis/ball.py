@@ -157,6 +157,14 @@ class Ball:
 
     # -- construction --------------------------------------------------------------
     @classmethod
+    def _of(cls, m, r, e, model: Model):
+        """A ball of arrays already in their types (m the centres', r and e float64): the
+        rounding's results, made without ``__init__``'s conversions."""
+        b = object.__new__(cls)
+        b.m, b.r, b.e, b.model = m, r, e, model
+        return b
+
+    @classmethod
     def exact(cls, x, model: Model):
         """Values known exactly (the rounded inputs, exact constants)."""
         x = np.asarray(x, model.centre)
@@ -221,11 +229,12 @@ class Ball:
         low = am <= (r + tiny) * UP
         amc = am
         am = am.astype(np.float64, copy=False)      # rounded to nearest: within the UP margin
-        rn = r + am * uc
+        amu = am * uc
+        rn = r + amu
         if u:
             # (1 + u_c) rounds to 1 in float64: UP's margin covers the centre's rounding
             rn = _acc(rn, u * binade((am + r) * UP))
-        en = _acc(am * uc, e) if rounded else e + 0.0
+        en = _acc(amu, e) if rounded else e + 0.0
         if low.any():
             nonzero = (amc > 0) | (r > 0)
             rn = _acc(rn, np.where(low & nonzero, tiny, 0.0))
@@ -235,7 +244,7 @@ class Ball:
         if sub.any():
             c = np.where(sub, float(max(self.model.sub_c, 2.0 ** -1074)), 0.0)
             rn, en = _acc(rn, c), _acc(en, c)
-        return Ball(m, _up_own(rn), _up_own(en), self.model)
+        return Ball._of(m, _up_own(rn), _up_own(en), self.model)
 
     def __add__(self, other):
         o = self._lift(other)
