@@ -8,6 +8,7 @@ where their tables came from; damaged chunk files set aside and recomputed."""
 
 from __future__ import annotations
 
+import contextlib
 import fnmatch
 import hashlib
 import os
@@ -206,6 +207,28 @@ def _cli(out, *extra, select=RESUME_ARGS):
             "--no-report", "--no-progress", "--workers", "1", *select, *extra]
 
 
+def _pool_workers(pid) -> list:
+    """The pids of ``pid``'s multiprocessing workers (Linux: from /proc; elsewhere none)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmd = (stat.parent / "cmdline").read_bytes()
+        except (OSError, ValueError, IndexError):
+            continue
+        if ppid == pid and b"spawn_main" in cmd:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _alive(pid) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"                 # a zombie has ended (its parent, init, reaps it)
+
+
 def test_killed_sweep_resumes_to_exactly_the_uninterrupted_table(tmp_path):
     full = run("drift", tmp_path / "full", quick=True, workers=0, progress=False, select=RESUME)
     code = provenance.code_hash(drift)
@@ -215,8 +238,18 @@ def test_killed_sweep_resumes_to_exactly_the_uninterrupted_table(tmp_path):
     deadline = time.monotonic() + 120
     while not store.done_ids(out, code) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)                   # the sweep and its worker, mid-chunk
+    workers = _pool_workers(proc.pid)
+    # the sweep alone killed, by its pid: its worker ends with it (mid-chunk), not left computing
+    os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
+    if sys.platform.startswith("linux"):
+        assert workers, "the sweep should have a worker process"
+        deadline = time.monotonic() + 20
+        while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not any(_alive(w) for w in workers), "the sweep's worker outlived it"
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)               # whatever is left of its session
     n_grid = len(full["chunk"].unique())
     assert n_grid == 4
     assert 1 <= len(store.done_ids(out, code)) < n_grid, "the kill should land part way"

@@ -92,6 +92,30 @@ def _parse_local(scheduler: str) -> int:
     return n
 
 
+PR_SET_PDEATHSIG = 1       # linux/prctl.h
+
+
+def _die_with_parent(parent: int):
+    """A spawned worker's initializer: the worker ends when the sweep's process does.
+
+    A sweep killed by its pid alone (``kill PID``, not its process group as a terminal's
+    Ctrl-C does) left its workers behind, still computing, for as long as the machine
+    ran. On Linux the kernel sends the worker SIGKILL when the thread that started it
+    ends (``prctl(PR_SET_PDEATHSIG)``: the sweep's own, which submits the chunks); a
+    parent already gone by then ends it at once. Elsewhere nothing is set."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:
+        os._exit(1)
+
+
 @contextlib.contextmanager
 def executor(scheduler: str | None = None, workers: int | None = None, processes: bool = True):
     """The executor a sweep runs on; see the module docstring for ``scheduler``."""
@@ -100,7 +124,8 @@ def executor(scheduler: str | None = None, workers: int | None = None, processes
             yield InlineExecutor()
             return
         n = workers or os.cpu_count() or 1
-        with cf.ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn")) as ex:
+        with cf.ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
+                                    initializer=_die_with_parent, initargs=(os.getpid(),)) as ex:
             yield ex
         return
     from dask.distributed import Client, LocalCluster
