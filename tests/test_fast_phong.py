@@ -70,10 +70,10 @@ def test_same_refusals_as_the_rest():
 
 
 def test_exact_curves_are_the_textbook_polynomials():
-    # the exact curves are evaluated in a gathered (Horner) form; they are, to the working
-    # precision, the polynomials as their sources write them: Seiler's parabola in
-    # Lagrange's form through exact Phong at t = 0, 1/2, 1, Bishop & Weimer's degree-2
-    # Taylor polynomial about t0 (SIGGRAPH 1986) term by term
+    # the exact curves (their loops' invariants made once) are the polynomials as their
+    # sources write them: Seiler's parabola in Lagrange's form through exact Phong at
+    # t = 0, 1/2, 1 (exactly there: exact Phong may be 0 at a node, and so must the curve),
+    # Bishop & Weimer's degree-2 Taylor polynomial about t0 (SIGGRAPH 1986) term by term
     from accuracy.methods import bishop_weimer, quadratic
     from accuracy.truth_forms import phong_sample
 
@@ -83,6 +83,10 @@ def test_exact_curves_are_the_textbook_polynomials():
     k, tol = 37, ctx.mpf(2) ** -150
     p0, pm, p1 = (phong_sample(ctx, f["na"], f["nb"], f["w"], ctx.mpf(t)) for t in (0, 0.5, 1))
     got = quadratic.curve(f, k, ctx)
+    assert (got[0], got[k]) == (p0, p1)
+    assert quadratic.curve(f, 2 * k, ctx)[k] == pm
+    zero = dict(f, nb=[ctx.mpf(1), ctx.mpf(0), ctx.mpf(0)], w=[ctx.mpf(0), ctx.mpf(0.6), ctx.mpf(0.8)])
+    assert quadratic.curve(zero, 8, ctx)[8] == 0            # L . Nb = 0: exact Phong is 0 at t = 1
     for n, v in enumerate(got):
         t = ctx.mpf(n) / k
         want = p0 * (1 - t) * (1 - 2 * t) + pm * 4 * t * (1 - t) + p1 * t * (2 * t - 1)

@@ -88,11 +88,11 @@ def _curve(t0):
         (Phong's exact sample, ``truth_forms.phong_sample``)."""
         na, nb, w = f["na"], f["nb"], f["w"]
         c0, c1, c2 = ctx.taylor(lambda t: phong_sample(ctx, na, nb, w, t), ctx.mpf(t0), 2)
-        one, kk = ctx.mpf(1), ctx.mpf(k)
+        lo, hi = ctx.mpf(-1), ctx.mpf(1)
         out = []
         for n in range(k + 1):
-            x = n / kk - t0
-            out.append(min(max(c0 + x * (c1 + x * c2), -one), one))     # Horner's form
+            x = ctx.mpf(n) / k - t0         # made once a sample; the terms as written
+            out.append(min(max(c0 + c1 * x + c2 * x ** 2, lo), hi))
         return out
     return curve
 

@@ -56,16 +56,17 @@ def quadratic(wa, wb, na, nb, k, steps, *, bk, fmt):
 
 
 def curve(f, k, ctx, fmt=None):
-    """The exact parabola through exact Phong at t = 0, 1/2, 1 (``truth_forms.phong_sample``):
-    the Lagrange form p0 (1 - t)(1 - 2t) + 4 pm t (1 - t) + p1 t (2t - 1) gathered into
-    p0 + t (b + t c), b = 4 pm - 3 p0 - p1, c = 2 (p0 + p1) - 4 pm, evaluated by Horner."""
+    """The exact parabola through exact Phong at t = 0, 1/2, 1 (Lagrange form;
+    ``truth_forms.phong_sample``): exact at the three nodes, where exact Phong may be 0.
+    The loop's invariants (4 pm) and repeated factors (1 - t, 2 t) are made once, the
+    operations and their order as written: the same values."""
     p0, pm, p1 = (phong_sample(ctx, f["na"], f["nb"], f["w"], ctx.mpf(t)) for t in (0, 0.5, 1))
-    b, c = 4 * pm - 3 * p0 - p1, 2 * (p0 + p1) - 4 * pm
-    kk = ctx.mpf(k)
+    pm4 = pm * 4
     out = []
     for n in range(k + 1):
-        t = n / kk
-        out.append(p0 + t * (b + t * c))
+        t = ctx.mpf(n) / k
+        omt, t2 = 1 - t, 2 * t
+        out.append(p0 * omt * (1 - t2) + pm4 * t * omt + p1 * t * (t2 - 1))
     return out
 
 
