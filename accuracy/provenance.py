@@ -40,6 +40,7 @@ from . import native
 from .bench import machine as machine_probe     # the one machine probe (/proc/cpuinfo), shared with the bench
 
 METADATA_KEY = b"accuracy.provenance"
+ADDED_KEY = b"accuracy.provenance_columns"      # the columns write_table added (JSON list)
 
 PACKAGES = ("accuracy", "numpy", "jax", "jaxlib", "ml_dtypes", "mpmath", "pandas", "pyarrow",
             "matplotlib")
@@ -151,11 +152,12 @@ def write_table(df: pd.DataFrame, path, **provenance) -> Path:
     path = Path(path)
     info = collect(**provenance)
     arrow = pa.Table.from_pandas(df, preserve_index=False)
-    for key, value in info.items():
-        if key not in df.columns:
-            arrow = arrow.append_column(key, _constant_column(_column_value(value), arrow.num_rows))
+    added = [key for key in info if key not in df.columns]
+    for key in added:
+        arrow = arrow.append_column(key, _constant_column(_column_value(info[key]), arrow.num_rows))
     meta = dict(arrow.schema.metadata or {})
     meta[METADATA_KEY] = json.dumps(info, sort_keys=True, default=str).encode()
+    meta[ADDED_KEY] = json.dumps(added).encode()
     arrow = arrow.replace_schema_metadata(meta)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -215,11 +217,15 @@ def read_table(path, columns=None) -> pd.DataFrame:
     import pyarrow.parquet as pq
 
     info = read_provenance(path)
-    # the provenance's string columns (one value a file, written a row) read as categories:
-    # as strings, the versions' JSON and its like were most of a large table's reading
-    # time and memory (the quick torus's 1.3 million pixels: 4.4 s, as categories 0.25 s)
-    strings = [f.name for f in pq.read_schema(path)
-               if f.name in info and (pa.types.is_string(f.type) or pa.types.is_large_string(f.type))]
+    # the string columns write_table added (one value a file, written a row) read as
+    # categories: as strings, the versions' JSON and its like were most of a large table's
+    # reading time and memory (the quick torus's 1.3 million pixels: 4.4 s, as categories
+    # 0.25 s). A table's own column of the same name as a provenance key stays as written;
+    # a file from before the list was recorded reads as it did, every column as written.
+    schema = pq.read_schema(path)
+    added = set(json.loads((schema.metadata or {}).get(ADDED_KEY, b"[]")))
+    strings = [f.name for f in schema
+               if f.name in added and (pa.types.is_string(f.type) or pa.types.is_large_string(f.type))]
     df = pd.read_parquet(path, columns=None if columns is None else list(columns), read_dictionary=strings)
     df.attrs["provenance"] = Provenance(info)
     return df

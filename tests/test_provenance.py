@@ -37,7 +37,12 @@ def test_constant_columns_have_every_row_at_any_length(tmp_path, rows):
     back = provenance.read_table(provenance.write_table(df, tmp_path / "t.parquet", seed=7, note="x" * 300))
     assert len(back) == rows and (back["seed"] == 7).all() and (back["note"] == "x" * 300).all()
     np.testing.assert_array_equal(back["value"], df["value"])
-    # read back as categories (one string a file, not one a row), the table's own as written
+    # written as pandas would (large strings), read back as categories (one string a file,
+    # not one a row), the table's own columns as written
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    assert pq.read_schema(tmp_path / "t.parquet").field("note").type == pa.large_string()
     assert isinstance(back["note"].dtype, pd.CategoricalDtype) and back["value"].dtype == np.float64
 
 
@@ -64,6 +69,9 @@ def test_row_values_win_over_constant_provenance(tmp_path):
     df = provenance.read_table(path)
     assert list(df["arithmetic"]) == ["jax-jit", "numpy"]
     assert df.attrs["provenance"]["arithmetic"] == "mixed"
+    # and it reads back as the table's own column (not as a constant's category)
+    assert not isinstance(df["arithmetic"].dtype, pd.CategoricalDtype)
+    assert isinstance(df["git_commit"].dtype, pd.CategoricalDtype)
 
 
 def test_commit_is_this_repository(tmp_path):
