@@ -184,7 +184,11 @@ def read_provenance(path) -> dict:
     """The provenance dict stored in a table written by ``write_table``."""
     import pyarrow.parquet as pq
 
-    meta = pq.read_schema(path).metadata or {}
+    return _provenance_of(pq.read_schema(path), path)
+
+
+def _provenance_of(schema, path) -> dict:
+    meta = schema.metadata or {}
     if METADATA_KEY not in meta:
         raise ValueError(f"{path}: no accuracy provenance in its metadata (not written by write_table?)")
     return json.loads(meta[METADATA_KEY])
@@ -211,18 +215,19 @@ class Provenance(dict):
 
 def read_table(path, columns=None) -> pd.DataFrame:
     """A table written by ``write_table``, with its provenance in ``df.attrs['provenance']``
-    (a ``Provenance``) and its constant string columns as categoricals; ``columns``: only those (a large table's constant provenance columns
-    are most of its reading time, and all of them are in the provenance)."""
+    (a ``Provenance``) and the constant string columns it added as categoricals;
+    ``columns``: only those (a large table's constant provenance columns are most of its
+    reading time, and all of them are in the provenance)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    info = read_provenance(path)
+    schema = pq.read_schema(path)
+    info = _provenance_of(schema, path)
     # the string columns write_table added (one value a file, written a row) read as
     # categories: as strings, the versions' JSON and its like were most of a large table's
     # reading time and memory (the quick torus's 1.3 million pixels: 4.4 s, as categories
     # 0.25 s). A table's own column of the same name as a provenance key stays as written;
     # a file from before the list was recorded reads as it did, every column as written.
-    schema = pq.read_schema(path)
     added = set(json.loads((schema.metadata or {}).get(ADDED_KEY, b"[]")))
     strings = [f.name for f in schema
                if f.name in added and (pa.types.is_string(f.type) or pa.types.is_large_string(f.type))]
