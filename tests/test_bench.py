@@ -158,7 +158,8 @@ def test_bench_analysis_section_times_the_bound_against_its_kernel(tmp_path):
     assert rc == 0
     res = json.loads(path.read_text())
     recs = res["analysis"]["records"]
-    assert [r["method"] for r in recs] == ["demoivre", "slerp"]
+    assert [(r["method"], r["engine"]) for r in recs] == [
+        ("demoivre", "jit"), ("demoivre", "numpy"), ("slerp", "jit"), ("slerp", "numpy")]
     for r in recs:
         assert r["seconds_analysis"] > 0 and r["seconds_kernel"] > 0
         assert r["ratio"] == pytest.approx(r["seconds_analysis"] / r["seconds_kernel"])
@@ -166,8 +167,13 @@ def test_bench_analysis_section_times_the_bound_against_its_kernel(tmp_path):
     assert "## The cost of the analysis" in bench.markdown(res)
     from accuracy.bench.analysis import analysis_rows
 
-    rows = analysis_rows(res["analysis"])             # the targets table's row: demoivre's
-    assert len(rows) == 1 and "`analysis.bound` over the jax kernel" in rows[0][0] and rows[0][3] == recs[0]["met"]
+    rows = analysis_rows(res["analysis"])             # the targets table's row: demoivre's, compiled
+    assert len(rows) == 1 and "`analysis.bound` (engine jit) over the jax kernel" in rows[0][0]
+    assert rows[0][3] == recs[0]["met"]
+    # a results file from before the engines: its (numpy) records still give the row
+    legacy = {**res["analysis"], "records": [{k: v for k, v in r.items() if k != "engine"} for r in recs[1::2]]}
+    rows = analysis_rows(legacy)
+    assert len(rows) == 1 and "(engine numpy)" in rows[0][0] and rows[0][3] == recs[1]["met"]
 
 
 def test_bench_rejects_unknown_names():

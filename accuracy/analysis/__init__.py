@@ -67,8 +67,12 @@ def check_assumptions(backend: str) -> None:
         raise ValueError("backend: XLA_FLAGS enable fast math (reassociation): the bound does not hold")
 
 
+ENGINES = ("numpy", "jit")
+
+
 def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos", eps=0.0,
-          fallback="constant", normalize=True, by_operation=False, light_method=None, _only=None):
+          fallback="constant", normalize=True, by_operation=False, light_method=None, engine="numpy",
+          _only=None):
     """Per-sample bound on |computed - exact| for ``accuracy.shade`` with these arguments.
 
     Shape (..., k+1) as ``shade``'s result (zero past a scanline's own k when k is an
@@ -80,7 +84,16 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     bound on |computed - model| of ``accuracy.point_light.shade`` against
     ``point_light.truth.model``, by the same analysis of the point-light pipeline's code
     (``accuracy.analysis.point_light``; its ``model_error`` bounds |model - exact|).
+
+    ``engine``: "numpy" runs the balls in numpy (the reference: a Python loop a recurrence
+    step); "jit" traces the same code into one compiled XLA program
+    (``accuracy.analysis.compiled``: compiled once per method, format, shape and k, then
+    tens of times faster), for float16, bfloat16 and float32 with a directional light. Where
+    it does not apply (float64, a point light, ``by_operation``, a recurrence step that
+    fails the analysis's checks) "jit" gives the numpy engine's bound.
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine: unknown engine {engine!r}; valid: {', '.join(ENGINES)}")
     from ..point_light.geometry import PointLight
     if isinstance(light, PointLight) or light_method is not None:
         from . import point_light as _pl       # a point light: L varies per pixel
@@ -92,6 +105,13 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
             raise ValueError(f"light: expected an accuracy.PointLight, got {type(light).__name__}")
         return _pl.bound(method, na, nb, light, k, light_method=light_method or "per-pixel", dtype=dtype,
                          backend=backend, setup=setup, normalize=normalize)
+    if engine == "jit" and not by_operation and _only is None:
+        from . import compiled
+
+        out = compiled.bound(method, na, nb, light, k, dtype=dtype, backend=backend, setup=setup,
+                             eps=eps, fallback=fallback, normalize=normalize)
+        if out is not None:
+            return out
     if by_operation:
         from .attribution import attribute
 
@@ -134,4 +154,4 @@ def attribute(*args, **kwargs):
     return _attribute(*args, **kwargs)
 
 
-__all__ = ["bound", "attribute", "ASSUMPTIONS", "check_assumptions"]
+__all__ = ["bound", "attribute", "ASSUMPTIONS", "check_assumptions", "ENGINES"]

@@ -68,7 +68,7 @@ class BallOps:
 
 
 def _asarray(x, *a, **k):
-    return x if isinstance(x, (Ball, Cond)) else np.asarray(x, *a, **k)
+    return x if isinstance(x, (Ball, Cond)) else B.xp_of(x).asarray(x, *a, **k)
 
 
 def floor(x):
@@ -130,6 +130,8 @@ def _recur(step, init, length):
     from .recur import recur
 
     outs = recur(step, init, length)
+    if isinstance(outs, Ball):       # traced (the compiled analysis): already one stacked ball
+        return outs
     if not outs:               # no step (k = 1 of a two-term recurrence): an empty axis
         first = init[0]
         return Ball.exact(np.zeros((0,) + first.shape), first.model)
@@ -139,11 +141,12 @@ def _recur(step, init, length):
 def _ratio(model):
     def ratio(num, den, fmt):
         """num / den rounded once to the format (n / k of the kernels, theta / k of the setups)."""
+        xp = B.xp_of(num, den)
         if isinstance(num, Ball):
-            return num / Ball.exact(np.asarray(den, np.float64), model)
+            return num / Ball.exact(xp.asarray(den, np.float64), model)
         # the centre in the centres' type (its own rounding is u_c, which _round adds)
-        q = np.asarray(num, model.centre) / np.asarray(den, model.centre)
-        return Ball.exact(q, model)._round(q, np.zeros(q.shape), np.zeros(q.shape), kind="div")
+        q = xp.asarray(num, model.centre) / xp.asarray(den, model.centre)
+        return Ball.exact(q, model)._round(q, xp.zeros(q.shape), xp.zeros(q.shape), kind="div")
     return ratio
 
 

@@ -54,7 +54,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .rounding import Model, model  # noqa: F401  (the rounding model; reached as ball.model too)
+from .rounding import Model, model, xp_of  # noqa: F401  (the rounding model; reached as ball.model too)
 
 U64 = 2.0 ** -53
 TINY64 = 2.0 ** -1022          # float64's smallest normal
@@ -63,12 +63,27 @@ UP = 1.0 + 2.0 ** -48          # rounds a float64 radius expression up, with roo
 
 def _up(x):
     """A radius rounded up; an undefined one (inf * 0, inf - inf) is no bound at all: inf."""
+    xp = xp_of(x)
+    if xp is not np:
+        return _up_traced(xp, xp.asarray(x, np.float64) * UP)
     return _up_own(np.asarray(x, np.float64) * UP, scaled=True)
+
+
+def _up_traced(xp, x):
+    """``_up`` in the compiled analysis (x already scaled): NaN to inf, and a positive
+    radius at least float64's smallest normal. XLA on CPU may flush a float64 subnormal
+    to zero, and a radius of 0 means "exact" (no underflow term is added to it); held at
+    2^-1022 or more, a radius that is not 0 stays so."""
+    x = xp.where(xp.isnan(x), np.inf, x)
+    return xp.where(x > 0, xp.maximum(x, TINY64), x)
 
 
 def _up_own(x, scaled=False):
     """``_up`` of a radius array this module owns (rounded up in place). Radii are >= 0,
     so their sum is NaN exactly where one of them is: one pass finds whether any is."""
+    xp = xp_of(x)
+    if xp is not np:
+        return _up_traced(xp, x if scaled else x * UP)
     if np.ndim(x) == 0 or not isinstance(x, np.ndarray):
         x = np.asarray(x, np.float64) * (1.0 if scaled else UP)
         return np.where(np.isnan(x), np.inf, x)
@@ -86,6 +101,12 @@ def binade(x):
     and ulp(y) <= 2 u binade(x) - the sharp form of |fl(y) - y| <= u |y| (Higham, Accuracy and
     Stability, thm. 2.2 and its proof), which wastes up to a factor 2 below each power of
     two (cos(phi) just below 1: ulp = u, not 2u). Masks the significand's bits off."""
+    xp = xp_of(x)
+    if xp is not np:
+        from jax import lax
+
+        bits = lax.bitcast_convert_type(xp.asarray(x, np.float64), np.uint64) & np.uint64(0x7FF0000000000000)
+        return lax.bitcast_convert_type(bits, np.float64)
     b = np.asarray(x, np.float64)
     return (b.view(np.uint64) & np.uint64(0x7FF0000000000000)).view(np.float64)
 
@@ -93,6 +114,9 @@ def binade(x):
 def _radius(x):
     """A radius as float64: one computed in a wider type (from long double centres) is
     rounded up (UP exceeds float64's rounding to nearest), a float64 one kept."""
+    xp = xp_of(x)
+    if xp is not np:
+        return xp.asarray(x, np.float64)
     x = np.asarray(x)
     if x.dtype.kind == "f" and x.dtype.itemsize > 8:
         return (x * UP).astype(np.float64)
@@ -101,6 +125,8 @@ def _radius(x):
 
 def _acc(a, b):
     """a + b, in place into a where the shapes allow (b of a's shape or a scalar: at once)."""
+    if not isinstance(a, np.ndarray) or xp_of(b) is not np:
+        return a + b
     sb = np.shape(b)
     if sb == a.shape or sb == () or a.shape == np.broadcast_shapes(a.shape, sb):
         a += b
@@ -112,8 +138,9 @@ class Cond:
     """The outcome of comparing balls: where it may be true, where it may be false."""
 
     def __init__(self, maybe_true, maybe_false):
-        self.maybe_true = np.asarray(maybe_true, bool)
-        self.maybe_false = np.asarray(maybe_false, bool)
+        xp = xp_of(maybe_true, maybe_false)
+        self.maybe_true = xp.asarray(maybe_true, bool)
+        self.maybe_false = xp.asarray(maybe_false, bool)
 
     @property
     def shape(self):
@@ -140,7 +167,7 @@ class Cond:
 def _cond(c):
     if isinstance(c, Cond):
         return c
-    c = np.asarray(c, bool)
+    c = xp_of(c).asarray(c, bool)
     return Cond(c, ~c)
 
 
@@ -150,7 +177,7 @@ class Ball:
     __array_priority__ = 1000      # numpy defers to Ball's reflected operators
 
     def __init__(self, m, r, e, model: Model):
-        self.m = np.asarray(m, model.centre)
+        self.m = xp_of(m).asarray(m, model.centre)
         self.r = _radius(r)
         self.e = _radius(e)
         self.model = model
@@ -167,8 +194,9 @@ class Ball:
     @classmethod
     def exact(cls, x, model: Model):
         """Values known exactly (the rounded inputs, exact constants)."""
-        x = np.asarray(x, model.centre)
-        return cls(x, np.zeros(x.shape), np.zeros(x.shape), model)
+        xp = xp_of(x)
+        x = xp.asarray(x, model.centre)
+        return cls(x, xp.zeros(x.shape), xp.zeros(x.shape), model)
 
     def _lift(self, x):
         """A plain number or array beside this ball: a constant of the code.
@@ -177,6 +205,8 @@ class Ball:
         a constant that is not (checked here) would be rounded, so it is refused."""
         if isinstance(x, Ball):
             return x
+        if xp_of(x) is not np:
+            return Ball.exact(x, self.model)   # a traced array of the code (compiled analysis)
         a = np.asarray(x, self.model.centre)
         fmt_dtype = _np_dtype(self.model.dtype)
         if not np.array_equal(a.astype(fmt_dtype).astype(self.model.centre), a):
@@ -194,7 +224,8 @@ class Ball:
 
     def _full(self):
         s = self.shape
-        return (np.broadcast_to(self.m, s), np.broadcast_to(self.r, s), np.broadcast_to(self.e, s))
+        xp = xp_of(self.m, self.r, self.e)
+        return (xp.broadcast_to(self.m, s), xp.broadcast_to(self.r, s), xp.broadcast_to(self.e, s))
 
     def __getitem__(self, idx):
         m, r, e = self._full()
@@ -213,6 +244,9 @@ class Ball:
         ``rounded=False``: an exact operation (a power-of-two scaling), barring underflow.
         ``kind`` names the operation for the attribution (``accuracy.analysis.attribution``)."""
         u, tiny = (self.model.u if rounded else 0.0), self.model.tiny
+        xp = xp_of(m, r, e)
+        if xp is not np:
+            return self._round_traced(xp, m, r, e, rounded, kind)
         m = np.asarray(m, self.model.centre)
         r, e = np.asarray(r, np.float64), np.asarray(e, np.float64)
         am = np.abs(m)
@@ -246,6 +280,28 @@ class Ball:
             rn, en = _acc(rn, c), _acc(en, c)
         return Ball._of(m, _up_own(rn), _up_own(en), self.model)
 
+    def _round_traced(self, xp, m, r, e, rounded, kind):
+        """``_round`` on jax arrays (the compiled analysis): the same terms, each where it
+        applies instead of behind a test of the whole array; float64 centres only."""
+        u, tiny = (self.model.u if rounded else 0.0), self.model.tiny
+        m = xp.asarray(m, np.float64)
+        r, e = xp.asarray(r, np.float64), xp.asarray(e, np.float64)
+        if self.model.only is not None and not self.model.only.counts(kind):
+            return Ball._of(m, _up(r), _up(e), self.model)
+        am = xp.abs(m)
+        uc = self.model.uc if rounded else 0.0
+        amu = am * uc
+        rn = r + amu
+        if u:
+            rn = rn + u * binade((am + r) * UP)
+        en = amu + e if rounded else e
+        low = am <= (r + tiny) * UP
+        rn = rn + xp.where(low & ((am > 0) | (r > 0)), tiny, 0.0)
+        # the centre's underflow: its subnormal spacing in numpy; here its smallest normal,
+        # which a flush to zero cannot erase (``_up_traced``)
+        c = xp.where(am < self.model.tiny_c, TINY64, 0.0)
+        return Ball._of(m, _up(rn + c), _up(en + c), self.model)
+
     def __add__(self, other):
         o = self._lift(other)
         return self._round(self.m + o.m, self.r + o.r, self.e + o.e, kind="add")
@@ -264,7 +320,8 @@ class Ball:
 
     def __mul__(self, other):
         o = self._lift(other)
-        ax, ay = np.abs(self.m), np.abs(o.m)
+        xp = xp_of(self.m, o.m)
+        ax, ay = xp.abs(self.m), xp.abs(o.m)
         # |x^ y^ - m_x m_y| <= |m_x| r_y + (|m_y| + r_y) r_x
         r = _acc(ax * o.r, (ay + o.r) * self.r)
         e = _acc(ax * o.e, (ay + o.e) * self.e)
@@ -276,22 +333,23 @@ class Ball:
 
     def __truediv__(self, other):
         o = self._lift(other)
-        ay = np.abs(o.m)
+        xp = xp_of(self.m, o.m, o.r, o.e)
+        ay = xp.abs(o.m)
         with np.errstate(divide="ignore", invalid="ignore"):
             gap = ay - o.r
             # a divisor whose ball holds 0: no bound (r = inf), and a finite centre for what
             # follows (``clamp_magnitude`` may still bound the quotient by what it means)
-            m = np.where(ay > 0, self.m / np.where(ay > 0, o.m, 1.0), 0.0)
-            r = np.where(gap > 0, (np.abs(self.m) * o.r + ay * self.r) / (ay * gap), np.inf)
+            m = xp.where(ay > 0, self.m / xp.where(ay > 0, o.m, 1.0), 0.0)
+            r = xp.where(gap > 0, (xp.abs(self.m) * o.r + ay * self.r) / (ay * gap), np.inf)
             g2 = ay - o.e
-            e = np.where(g2 > 0, (np.abs(self.m) * o.e + ay * self.e) / (ay * g2), np.inf)
+            e = xp.where(g2 > 0, (xp.abs(self.m) * o.e + ay * self.e) / (ay * g2), np.inf)
         return self._round(m, r, e, kind="div")
 
     def __rtruediv__(self, other):
         return self._lift(other) / self
 
     def __abs__(self):
-        return Ball(np.abs(self.m), self.r, self.e, self.model)
+        return Ball(xp_of(self.m).abs(self.m), self.r, self.e, self.model)
 
     # -- comparisons -----------------------------------------------------------------
     def _interval(self):
@@ -333,7 +391,7 @@ class Ball:
 def _interval_of(x):
     if isinstance(x, Ball):
         return x._interval()
-    a = np.asarray(x, np.float64)
+    a = xp_of(x).asarray(x, np.float64)
     return a, a
 
 

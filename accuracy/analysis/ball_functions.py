@@ -22,12 +22,14 @@ import numpy as np
 SQRT3 = math.sqrt(3.0)
 
 from .ball import UP, Ball, Cond, _cond, _up, binade
+from .rounding import xp_of
 
 def _libm_round(b: Ball, m, r, e, function: str) -> Ball:
     """Add a library function's declared error and the centre's own evaluation to a ball
     whose r, e already hold the propagated input error."""
+    xp = xp_of(m, r, e)
     ulps, floor = b.model.libm(function)
-    am = np.abs(m).astype(np.float64)
+    am = xp.abs(m).astype(xp.float64)
     if b.model.only is not None and not b.model.only.counts(function):
         return Ball(m, _up(r), _up(e), b.model)          # its own error left out (attribution)
     # the centres' own evaluation of the centre and of the end points: within 4 ulps of
@@ -36,56 +38,61 @@ def _libm_round(b: Ball, m, r, e, function: str) -> Ball:
     c64 = 8 * b.model.uc * (am + r) + 1e-300
     # ulp(y) = 2u 2^max(floor(log2 |y|), emin) (the declared errors' unit): the binade of
     # |f(x^)| <= |m| + r + c64, and the smallest normal's below it
-    ulp_hi = 2 * b.model.u * np.maximum(binade((am + r + c64) * UP), b.model.tiny)
+    ulp_hi = 2 * b.model.u * xp.maximum(binade((am + r + c64) * UP), b.model.tiny)
     r = _up(r + ulps * ulp_hi + floor + c64)
     return Ball(m, r, _up(e + c64), b.model)
 
 
 def sqrt(x: Ball) -> Ball:
-    m = np.sqrt(np.maximum(x.m, 0.0))
-    lo_r, hi_r = np.maximum(x.m - x.r, 0.0), x.m + x.r
-    lo_e, hi_e = np.maximum(x.m - x.e, 0.0), x.m + x.e
-    r = np.maximum(m - np.sqrt(lo_r), np.sqrt(hi_r) - m)
-    e = np.maximum(m - np.sqrt(lo_e), np.sqrt(hi_e) - m)
+    xp = xp_of(x.m, x.r, x.e)
+    m = xp.sqrt(xp.maximum(x.m, 0.0))
+    lo_r, hi_r = xp.maximum(x.m - x.r, 0.0), x.m + x.r
+    lo_e, hi_e = xp.maximum(x.m - x.e, 0.0), x.m + x.e
+    r = xp.maximum(m - xp.sqrt(lo_r), xp.sqrt(hi_r) - m)
+    e = xp.maximum(m - xp.sqrt(lo_e), xp.sqrt(hi_e) - m)
     return _libm_round(x, m, r, e, "sqrt")
 
 
 def acos(x: Ball) -> Ball:
-    c = np.clip(x.m, -1.0, 1.0)
-    m = np.arccos(c)
+    xp = xp_of(x.m, x.r, x.e)
+    c = xp.clip(x.m, -1.0, 1.0)
+    m = xp.arccos(c)
 
     def spread(w):
-        lo, hi = np.clip(x.m - w, -1.0, 1.0), np.clip(x.m + w, -1.0, 1.0)
-        return np.maximum(np.arccos(lo) - m, m - np.arccos(hi))
+        lo, hi = xp.clip(x.m - w, -1.0, 1.0), xp.clip(x.m + w, -1.0, 1.0)
+        return xp.maximum(xp.arccos(lo) - m, m - xp.arccos(hi))
 
     return _libm_round(x, m, spread(x.r), spread(x.e), "acos")
 
 
 def _sincos(x: Ball, f, df, function):
+    xp = xp_of(x.m, x.r, x.e)
+    f, df = getattr(xp, f), getattr(xp, df)
     m = f(x.m)
-    slope = np.abs(df(x.m))
+    slope = xp.abs(df(x.m))
     r = slope * x.r + 0.5 * x.r * x.r
     e = slope * x.e + 0.5 * x.e * x.e
-    return _libm_round(x, m, np.minimum(r, 2.0), np.minimum(e, 2.0), function)
+    return _libm_round(x, m, xp.minimum(r, 2.0), xp.minimum(e, 2.0), function)
 
 
 def cos(x: Ball) -> Ball:
-    return _sincos(x, np.cos, np.sin, "cos")
+    return _sincos(x, "cos", "sin", "cos")
 
 
 def sin(x: Ball) -> Ball:
-    return _sincos(x, np.sin, np.cos, "sin")
+    return _sincos(x, "sin", "cos", "sin")
 
 
 def atan2(y: Ball, x: Ball) -> Ball:
     """|atan2(y', x') - atan2(y, x)| <= |(dy, dx)| / (distance of the box from 0)."""
-    m = np.arctan2(y.m, x.m)
-    rho = np.hypot(y.m, x.m)
+    xp = xp_of(y.m, x.m, y.r, x.r, y.e, x.e)
+    m = xp.arctan2(y.m, x.m)
+    rho = xp.hypot(y.m, x.m)
 
     def spread(wy, wx):
-        w = np.hypot(wy, wx)
+        w = xp.hypot(wy, wx)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(rho > w, w / np.maximum(rho - w, 1e-300), 2 * math.pi)
+            return xp.where(rho > w, w / xp.maximum(rho - w, 1e-300), 2 * math.pi)
 
     return _libm_round(y, m, spread(y.r, x.r), spread(y.e, x.e), "atan2")
 
@@ -93,14 +100,16 @@ def atan2(y: Ball, x: Ball) -> Ball:
 def maximum(a, b):
     """max is exact and 1-Lipschitz: the larger centre, the larger radii."""
     a, b = _as_ball_pair(a, b)
-    m = np.maximum(a.m, b.m)
-    return Ball(m, np.maximum(a.r, b.r), np.maximum(a.e, b.e), a.model)
+    xp = xp_of(a.m, b.m, a.r, b.r, a.e, b.e)
+    m = xp.maximum(a.m, b.m)
+    return Ball(m, xp.maximum(a.r, b.r), xp.maximum(a.e, b.e), a.model)
 
 
 def minimum(a, b):
     a, b = _as_ball_pair(a, b)
-    m = np.minimum(a.m, b.m)
-    return Ball(m, np.maximum(a.r, b.r), np.maximum(a.e, b.e), a.model)
+    xp = xp_of(a.m, b.m, a.r, b.r, a.e, b.e)
+    m = xp.minimum(a.m, b.m)
+    return Ball(m, xp.maximum(a.r, b.r), xp.maximum(a.e, b.e), a.model)
 
 
 def _as_ball_pair(a, b):
@@ -115,25 +124,27 @@ def where(cond, a, b):
     if not isinstance(a, Ball) and not isinstance(b, Ball):
         raise TypeError("where: neither branch is a Ball")
     a, b = _as_ball_pair(a, b)
-    shape = np.broadcast_shapes(c.shape, a.shape, b.shape)
-    t, f = np.broadcast_to(c.maybe_true, shape), np.broadcast_to(c.maybe_false, shape)
-    am, ar, ae = (np.broadcast_to(v, shape) for v in (a.m, a.r, a.e))
-    bm, br, be = (np.broadcast_to(v, shape) for v in (b.m, b.r, b.e))
+    xp = xp_of(a.m, b.m, a.r, b.r, a.e, b.e)
+    shape = xp.broadcast_shapes(c.shape, a.shape, b.shape)
+    t, f = xp.broadcast_to(c.maybe_true, shape), xp.broadcast_to(c.maybe_false, shape)
+    am, ar, ae = (xp.broadcast_to(v, shape) for v in (a.m, a.r, a.e))
+    bm, br, be = (xp.broadcast_to(v, shape) for v in (b.m, b.r, b.e))
     both = t & f
-    m = np.where(t, am, bm)
-    gap = np.abs(am - bm)
-    r = np.where(both, np.maximum(ar, gap + br), np.where(t, ar, br))
-    e = np.where(both, np.maximum(ae, gap + be), np.where(t, ae, be))
+    m = xp.where(t, am, bm)
+    gap = xp.abs(am - bm)
+    r = xp.where(both, xp.maximum(ar, gap + br), xp.where(t, ar, br))
+    e = xp.where(both, xp.maximum(ae, gap + be), xp.where(t, ae, be))
     return Ball(m, _up(r), _up(e), a.model)
 
 
 def clamp_magnitude(b: Ball, bound: float) -> Ball:
     """b intersected with [-bound, bound]: a fact of the mathematics the arithmetic cannot
     see (a component of a unit vector), which every computed and exact value obeys."""
-    m = np.clip(np.where(np.isfinite(b.m), b.m, 0.0), -bound, bound)
-    shift = np.abs(b.m - m)
-    cap = bound + np.abs(m)
-    return Ball(m, np.minimum(b.r + shift, cap), np.minimum(b.e + shift, cap), b.model)
+    xp = xp_of(b.m, b.r, b.e)
+    m = xp.clip(xp.where(xp.isfinite(b.m), b.m, 0.0), -bound, bound)
+    shift = xp.abs(b.m - m)
+    cap = bound + xp.abs(m)
+    return Ball(m, xp.minimum(b.r + shift, cap), xp.minimum(b.e + shift, cap), b.model)
 
 
 def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
@@ -167,43 +178,44 @@ def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
     """
     model = v.model
     u, tiny = model.u, model.tiny
+    xp = xp_of(q.m, q.r, q.e, v.m, v.r, v.e)
     ulps, floor = model.libm("sqrt")
     vm, vr, ve = v._full()
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        rho_c = np.sqrt((vm * vm).sum(-1))
+        rho_c = xp.sqrt((vm * vm).sum(-1))
         rho = rho_c * (1 - 2.0 ** -48)                         # a lower bound of |m|
-        big_r = np.sqrt((vr * vr).sum(-1)) * UP
-        big_e = np.sqrt((ve * ve).sum(-1)) * UP
-        mh = vm / np.where(rho_c > 0, rho_c, 1.0)[..., None]   # m / |m|, within 4 u64 of it
-        off = (np.abs(q.m - mh) + 4 * model.uc * np.abs(mh)).astype(np.float64) * UP + 2.0 ** -1074
+        big_r = xp.sqrt((vr * vr).sum(-1)) * UP
+        big_e = xp.sqrt((ve * ve).sum(-1)) * UP
+        mh = vm / xp.where(rho_c > 0, rho_c, 1.0)[..., None]   # m / |m|, within 4 u64 of it
+        off = (xp.abs(q.m - mh) + 4 * model.uc * xp.abs(mh)).astype(xp.float64) * UP + 2.0 ** -1074
 
         def dw(big):
-            lo = np.maximum(rho - big, 0.0)
-            return np.where(rho > 0, 2 * big / (rho + lo), np.inf), lo
+            lo = xp.maximum(rho - big, 0.0)
+            return xp.where(rho > 0, 2 * big / (rho + lo), xp.inf), lo
 
         d_r, lo_r = dw(big_r)
         sq = 2 * u * ulps
-        t_rel = np.where(lo_r > 0, 6 * tiny / lo_r ** 2, np.inf)
-        f_rel = np.where(lo_r > 0, floor / lo_r, np.inf)
-        q_lo = np.sqrt(np.maximum(1 - gamma3 - t_rel, 0.0)) * (1 - sq) - f_rel
-        q_hi = np.sqrt(1 + gamma3 + t_rel) * (1 + sq) + f_rel
-        t = np.where(q_lo > 0, np.maximum((1 + u) / q_lo - 1, 1 - (1 - u) / q_hi), np.inf)
-        r_dw = _up(d_r[..., None] + (np.abs(mh) + d_r[..., None]) * t[..., None] + tiny + off)
+        t_rel = xp.where(lo_r > 0, 6 * tiny / lo_r ** 2, xp.inf)
+        f_rel = xp.where(lo_r > 0, floor / lo_r, xp.inf)
+        q_lo = xp.sqrt(xp.maximum(1 - gamma3 - t_rel, 0.0)) * (1 - sq) - f_rel
+        q_hi = xp.sqrt(1 + gamma3 + t_rel) * (1 + sq) + f_rel
+        t = xp.where(q_lo > 0, xp.maximum((1 + u) / q_lo - 1, 1 - (1 - u) / q_hi), xp.inf)
+        r_dw = _up(d_r[..., None] + (xp.abs(mh) + d_r[..., None]) * t[..., None] + tiny + off)
         d_e, _ = dw(big_e)
         e_dw = _up(d_e[..., None] + off)
     # every computed |v^| >= rho_lo and s^ >= q_lo |v^|: where both are positive the code
     # divided (s^ > 0), whatever the ball of ``norm`` (a sum of squares' ball cannot see
     # that it is >= 0) decided
-    ok_r = ((lo_r > 0) & (q_lo > 0))[..., None] & np.isfinite(r_dw)
-    ok_e = (rho > big_e)[..., None] & np.isfinite(e_dw)
-    r = np.where(ok_r, np.minimum(q.r, r_dw), q.r)
-    e = np.where(ok_e, np.minimum(q.e, e_dw), q.e)
+    ok_r = ((lo_r > 0) & (q_lo > 0))[..., None] & xp.isfinite(r_dw)
+    ok_e = (rho > big_e)[..., None] & xp.isfinite(e_dw)
+    r = xp.where(ok_r, xp.minimum(q.r, r_dw), q.r)
+    e = xp.where(ok_e, xp.minimum(q.e, e_dw), q.e)
     # the same bounds in the 2-norm, for a dot product with q (``UnitBall.tighten_dot``): the
     # rounding part x_i ((1 + e_d) / (s^/|v^|) - 1) + h_d has norm <= t |x| + sqrt(3) tiny, |x| = 1
     with np.errstate(invalid="ignore", over="ignore"):
-        off_n = np.sqrt((off * off).sum(-1)) * UP
-        n_r = np.where(ok_r[..., 0], _up(d_r + t + SQRT3 * tiny + off_n), np.inf)
-        n_e = np.where(ok_e[..., 0], _up(d_e + off_n), np.inf)
+        off_n = xp.sqrt((off * off).sum(-1)) * UP
+        n_r = xp.where(ok_r[..., 0], _up(d_r + t + SQRT3 * tiny + off_n), xp.inf)
+        n_e = xp.where(ok_e[..., 0], _up(d_e + off_n), xp.inf)
     return UnitBall(q.m, r, e, model, n_r, n_e)
 
 
@@ -214,8 +226,9 @@ class UnitBall(Ball):
     asks ``tighten_dot`` for the norm-wise bound of a dot product with it."""
 
     def __init__(self, m, r, e, model, norm_r, norm_e):
+        xp = xp_of(norm_r, norm_e)
         super().__init__(m, r, e, model)
-        self.norm_r, self.norm_e = np.asarray(norm_r, np.float64), np.asarray(norm_e, np.float64)
+        self.norm_r, self.norm_e = xp.asarray(norm_r, xp.float64), xp.asarray(norm_e, xp.float64)
 
     def tighten_dot(self, a, out):
         """``out`` = the ball of dot3(a, self) as the arithmetic made it, cut to the norm-wise
@@ -227,36 +240,39 @@ class UnitBall(Ball):
         (the exact value likewise with e and E_b, no roundings), plus the float64 centre's own
         rounding (4 u64 sum |m_a,i m_b,i|)."""
         if not isinstance(a, Ball):
-            a = Ball.exact(np.asarray(a, np.float64), self.model)
+            a = Ball.exact(xp_of(a).asarray(a, np.float64), self.model)
+        xp = xp_of(self.m, self.r, self.e, self.norm_r, self.norm_e, out.m, out.r, out.e, a.m, a.r, a.e)
         u, tiny = self.model.u, self.model.tiny
         g3 = 3 * u / (1 - 3 * u)
         am, ar, ae = a._full()
         bm = self.m
         with np.errstate(invalid="ignore", over="ignore"):
-            na = np.sqrt((am * am).sum(-1)) * UP
-            nb = np.sqrt((bm * bm).sum(-1)) * UP
-            a_hi = na + np.sqrt((ar * ar).sum(-1)) * UP
-            a_ex = na + np.sqrt((ae * ae).sum(-1)) * UP
-            c64 = ((4 * self.model.uc * np.abs(am * bm).sum(-1) + np.abs(out.m - (am * bm).sum(-1)))
-                   .astype(np.float64) * UP + 3 * 2.0 ** -1074)
-            r = a_hi * self.norm_r + (np.abs(bm) * ar).sum(-1) + g3 * a_hi * (nb + self.norm_r) + 6 * tiny + c64
-            e = a_ex * self.norm_e + (np.abs(bm) * ae).sum(-1) + c64
+            na = xp.sqrt((am * am).sum(-1)) * UP
+            nb = xp.sqrt((bm * bm).sum(-1)) * UP
+            a_hi = na + xp.sqrt((ar * ar).sum(-1)) * UP
+            a_ex = na + xp.sqrt((ae * ae).sum(-1)) * UP
+            c64 = ((4 * self.model.uc * xp.abs(am * bm).sum(-1) + xp.abs(out.m - (am * bm).sum(-1)))
+                   .astype(xp.float64) * UP + 3 * 2.0 ** -1074)
+            r = a_hi * self.norm_r + (xp.abs(bm) * ar).sum(-1) + g3 * a_hi * (nb + self.norm_r) + 6 * tiny + c64
+            e = a_ex * self.norm_e + (xp.abs(bm) * ae).sum(-1) + c64
             r, e = _up(r), _up(e)
-        r = np.where(np.isfinite(r), np.minimum(out.r, r), out.r)
-        e = np.where(np.isfinite(e), np.minimum(out.e, e), out.e)
+        r = xp.where(xp.isfinite(r), xp.minimum(out.r, r), out.r)
+        e = xp.where(xp.isfinite(e), xp.minimum(out.e, e), out.e)
         return Ball(out.m, r, e, self.model)
 
 
 def stack(balls, axis=0):
     balls = list(balls)
     if all(isinstance(b, Cond) for b in balls):
-        return Cond(np.stack([b.maybe_true for b in balls], axis=axis),
-                    np.stack([b.maybe_false for b in balls], axis=axis))
+        xp = xp_of(*(b.maybe_true for b in balls))
+        return Cond(xp.stack([b.maybe_true for b in balls], axis=axis),
+                    xp.stack([b.maybe_false for b in balls], axis=axis))
     model = next(b.model for b in balls if isinstance(b, Ball))
     balls = [b if isinstance(b, Ball) else Ball.exact(b, model) for b in balls]
+    xp = xp_of(*(a for b in balls for a in (b.m, b.r, b.e)))
     shape = np.broadcast_shapes(*(b.shape for b in balls))
-    parts = [[np.broadcast_to(getattr(b, k), shape) for b in balls] for k in ("m", "r", "e")]
-    return Ball(*(np.stack(p, axis=axis) for p in parts), model)
+    parts = [[xp.broadcast_to(getattr(b, k), shape) for b in balls] for k in ("m", "r", "e")]
+    return Ball(*(xp.stack(p, axis=axis) for p in parts), model)
 
 
 def concatenate(balls, axis=0):
@@ -264,17 +280,20 @@ def concatenate(balls, axis=0):
     model = next(b.model for b in balls if isinstance(b, Ball))
     balls = [b if isinstance(b, Ball) else Ball.exact(b, model) for b in balls]
     full = [b._full() for b in balls]
-    return Ball(*(np.concatenate([f[i] for f in full], axis=axis) for i in range(3)), model)
+    xp = xp_of(*(a for f in full for a in f))
+    return Ball(*(xp.concatenate([f[i] for f in full], axis=axis) for i in range(3)), model)
 
 
 def moveaxis(b: Ball, src, dst):
+    xp = xp_of(b.m, b.r, b.e)
     m, r, e = b._full()
-    return Ball(np.moveaxis(m, src, dst), np.moveaxis(r, src, dst), np.moveaxis(e, src, dst), b.model)
+    return Ball(xp.moveaxis(m, src, dst), xp.moveaxis(r, src, dst), xp.moveaxis(e, src, dst), b.model)
 
 
 def broadcast_to(b: Ball, shape):
+    xp = xp_of(b.m, b.r, b.e)
     m, r, e = b._full()
-    return Ball(np.broadcast_to(m, shape), np.broadcast_to(r, shape), np.broadcast_to(e, shape), b.model)
+    return Ball(xp.broadcast_to(m, shape), xp.broadcast_to(r, shape), xp.broadcast_to(e, shape), b.model)
 
 
 def ones_like(b: Ball):

@@ -77,9 +77,12 @@ componentwise only.
 
 from __future__ import annotations
 
+import contextvars
+
 import numpy as np
 
 from .ball import Ball
+from .rounding import xp_of
 
 U64 = 2.0 ** -53
 MARGIN = 1.0 + 2.0 ** -36      # a float64 expression of a few dozen roundings, rounded up
@@ -87,49 +90,95 @@ NORM = True                    # False: componentwise only (the comparison of te
 
 
 def componentwise(step, init, length):
-    """The plain loop: every step on the carry's balls, radii componentwise."""
+    """The plain loop: every step on the carry's balls, radii componentwise. On traced
+    balls (the compiled analysis) the first step runs as written and the others as one
+    ``lax.scan`` (the carry's structure is fixed from the second step on); the ys are then
+    one stacked ball, not a list."""
     carry, outs = init, []
-    for _ in range(length):
+    for n in range(length):
         carry, y = step(carry)
         outs.append(y)
+        if n == 0 and length > 1 and _traced((carry, y)):
+            import jax
+
+            def body(c, _):
+                c2, y2 = step(c)
+                return c2, y2
+            _, ys = jax.lax.scan(body, carry, None, length=length - 1)
+            from .ball_functions import concatenate
+
+            first = y.reshape(1, *y.shape)
+            return concatenate([first, ys])
     return outs
+
+
+def _traced(tree):
+    """Whether a carry holds jax arrays (balls traced into the compiled analysis)."""
+    from .rounding import xp_of
+
+    leaves = []
+
+    def walk(t):
+        if isinstance(t, Ball):
+            leaves.extend((t.m, t.r, t.e))
+        elif isinstance(t, (tuple, list)):
+            for x in t:
+                walk(x)
+        else:
+            leaves.append(t)
+    walk(tree)
+    return xp_of(*leaves) is not np
+
+
+# where the compiled analysis collects the checks it cannot make while tracing (is a step
+# linear in its carry?): ``accuracy.analysis.compiled`` sets a list of traced booleans, its
+# program returns them, and it reruns the analysis in numpy where one of them failed
+CHECKS = contextvars.ContextVar("accuracy_analysis_recur_checks", default=None)
 
 
 def _up(x):
     """A bound (>= 0) rounded up; NaN (inf * 0) is no bound: inf. The sum of values >= 0 is
     NaN exactly where one of them is: one pass finds whether any is."""
-    x = np.asarray(x, np.float64) * MARGIN
+    x = xp_of(x).asarray(x, np.float64) * MARGIN
     return _sanitize(x)
 
 
 def _usable(x, ok):
-    return x if ok is True else np.where(ok, x, np.inf)
+    return x if ok is True else xp_of(x, ok).where(ok, x, np.inf)
 
 
 def _norm2(a, b, c, d):
     """Spectral norm of [[a, b], [c, d]] (elementwise arrays), closed form, rounded up."""
-    return _up(0.5 * (np.hypot(a + d, c - b) + np.hypot(a - d, b + c)))
+    xp = xp_of(a, b, c, d)
+    return _up(0.5 * (xp.hypot(a + d, c - b) + xp.hypot(a - d, b + c)))
 
 
 def _mat(a):
     """(2, 2, ...) from nested lists of arrays."""
-    return np.stack([np.stack(a[0]), np.stack(a[1])])
+    xp = xp_of(*a[0], *a[1])
+    return xp.stack([xp.stack(a[0]), xp.stack(a[1])])
 
 
 def _mm(x, y):
     """Elementwise 2x2 matrix products over trailing axes: (2, 2, ...) @ (2, 2, ...)."""
-    return np.einsum("ij...,jk...->ik...", x, y)
+    xp = xp_of(x, y)
+    return xp.einsum("ij...,jk...->ik...", x, y)
 
 
 def _as_ball(x, like: Ball):
-    return x if isinstance(x, Ball) else Ball.exact(np.asarray(x, np.float64), like.model)
+    return x if isinstance(x, Ball) else Ball.exact(xp_of(x).asarray(x, np.float64), like.model)
 
 
 def _sanitize(x):
     """NaN -> inf in an array of values >= 0 (one summing pass where there is none)."""
-    x = np.asarray(x, np.float64)
-    if np.isnan(x.sum()):
-        return np.where(np.isnan(x), np.inf, x)
+    xp = xp_of(x)
+    x = xp.asarray(x, np.float64)
+    if xp is not np:
+        from .ball import _up_traced
+
+        return _up_traced(xp, x)
+    if xp.isnan(x.sum()):
+        return xp.where(xp.isnan(x), np.inf, x)
     return x
 
 
@@ -137,56 +186,60 @@ class _Norm:
     """One S per element: the rigorous constants of the norm ||S .||_2 for a step J, R."""
 
     def __init__(self, S, J, Rr, Re):
+        self.xp = xp = xp_of(S, J, Rr, Re)
         s11, s12, s21, s22 = S[0, 0], S[0, 1], S[1, 0], S[1, 1]
         det = s11 * s22 - s12 * s21
-        q = (np.abs(s11 * s22) + np.abs(s12 * s21)) / np.abs(det)
+        q = (xp.abs(s11 * s22) + xp.abs(s12 * s21)) / xp.abs(det)
         # the float64 inverse's relative error, entrywise: the determinant's and a division
         eta = 4 * U64 * (q + 1) * 1.01
         with np.errstate(all="ignore"):
-            inv = np.stack([np.stack([s22, -s12]), np.stack([-s21, s11])]) / det
-        ok = np.isfinite(inv).all(axis=(0, 1)) & (eta < 1e-6)
-        inv = np.where(ok, inv, 0.0)
-        eta = np.where(ok, eta, np.inf)
-        self.S, self.absS = S, np.abs(S)
-        self.inv_up = _up(np.abs(inv) * (1 + eta))         # >= |S^-1| entrywise
+            inv = xp.stack([xp.stack([s22, -s12]), xp.stack([-s21, s11])]) / det
+        ok = xp.isfinite(inv).all(axis=(0, 1)) & (eta < 1e-6)
+        inv = xp.where(ok, inv, 0.0)
+        eta = xp.where(ok, eta, np.inf)
+        self.S, self.absS = S, xp.abs(S)
+        self.inv_up = _up(xp.abs(inv) * (1 + eta))         # >= |S^-1| entrywise
         self.inv, self.eta = inv, eta
         # ||S J S^-1||: the float64 product, plus its rounding and the inverse's error
         M = _mm(_mm(S, J), inv)
-        err = _up((eta + 6 * U64) * _mm(_mm(self.absS, np.abs(J)), np.abs(inv)))
-        normM = _norm2(M[0, 0], M[0, 1], M[1, 0], M[1, 1]) + _up(np.sqrt((err * err).sum(axis=(0, 1))))
+        err = _up((eta + 6 * U64) * _mm(_mm(self.absS, xp.abs(J)), xp.abs(inv)))
+        normM = _norm2(M[0, 0], M[0, 1], M[1, 0], M[1, 1]) + _up(xp.sqrt((err * err).sum(axis=(0, 1))))
 
         def growth(R):
             A = _up(_mm(_mm(self.absS, R), self.inv_up))
             return _up(normM + _norm2(A[0, 0], A[0, 1], A[1, 0], A[1, 1]))
 
         self.gr, self.ge = growth(Rr), growth(Re)
-        self.rows = _up(np.hypot(self.inv_up[:, 0], self.inv_up[:, 1]))   # ||row_i |S^-1| ||, (2, ...)
-        self.ok = ok & np.isfinite(self.gr) & np.isfinite(self.ge)
+        self.rows = _up(xp.hypot(self.inv_up[:, 0], self.inv_up[:, 1]))   # ||row_i |S^-1| ||, (2, ...)
+        self.ok = ok & xp.isfinite(self.gr) & xp.isfinite(self.ge)
 
     def of(self, v1, v2):
         """|| |S| v ||_2 for v >= 0 componentwise (a bound on ||S delta|| for |delta| <= v)."""
+        xp = xp_of(self.absS, v1, v2)
         a = self.absS
-        return _up(np.hypot(a[0, 0] * v1 + a[0, 1] * v2, a[1, 0] * v1 + a[1, 1] * v2))
+        return _up(xp.hypot(a[0, 0] * v1 + a[0, 1] * v2, a[1, 0] * v1 + a[1, 1] * v2))
 
     def row_norm(self, l1, l2):
         """A bound on ||(l1, l2) S^-1||_2 (exact inverse) for a row of centres l."""
+        xp = xp_of(self.inv, l1, l2)
         inv = self.inv
         a = l1 * inv[0, 0] + l2 * inv[1, 0]
         b = l1 * inv[0, 1] + l2 * inv[1, 1]
-        aa = np.abs(l1) * np.abs(inv[0, 0]) + np.abs(l2) * np.abs(inv[1, 0])
-        bb = np.abs(l1) * np.abs(inv[0, 1]) + np.abs(l2) * np.abs(inv[1, 1])
-        return _up(np.hypot(a, b) + (self.eta + 4 * U64) * np.hypot(aa, bb))
+        aa = xp.abs(l1) * xp.abs(inv[0, 0]) + xp.abs(l2) * xp.abs(inv[1, 0])
+        bb = xp.abs(l1) * xp.abs(inv[0, 1]) + xp.abs(l2) * xp.abs(inv[1, 1])
+        return _up(xp.hypot(a, b) + (self.eta + 4 * U64) * xp.hypot(aa, bb))
 
     def predicted(self, steps):
         """cond(S) (G^n - 1)/(G - 1): the factor on a per-step local error after n steps."""
+        xp = self.xp
         with np.errstate(all="ignore"):
-            cond = np.hypot(self.rows[0], self.rows[1]) * _norm2(*(self.absS[i, j] for i in (0, 1) for j in (0, 1)))
+            cond = xp.hypot(self.rows[0], self.rows[1]) * _norm2(*(self.absS[i, j] for i in (0, 1) for j in (0, 1)))
             g = self.gr
-            lg = steps * np.log(np.maximum(g, 1e-300))
-            total = np.where(np.abs(g - 1) < 1e-12, float(steps),
-                             np.expm1(np.minimum(lg, 700.0)) / (g - 1))
+            lg = steps * xp.log(xp.maximum(g, 1e-300))
+            total = xp.where(xp.abs(g - 1) < 1e-12, float(steps),
+                             xp.expm1(xp.minimum(lg, 700.0)) / (g - 1))
             out = cond * total
-        return np.where(self.ok & np.isfinite(out), out, np.inf)
+        return xp.where(self.ok & xp.isfinite(out), out, np.inf)
 
 
 def _candidates(J):
@@ -197,46 +250,47 @@ def _candidates(J):
     real ones (a Jordan block at phi = 0 in float64): x a unit eigenvector, y its normal
     (the real Schur basis: T_t^-1 J T_t = [[l1, g t], [0, l2]], a shear of size g t)."""
     j11, j12, j21, j22 = J[0, 0], J[0, 1], J[1, 0], J[1, 1]
-    one, zero = np.ones_like(j11), np.zeros_like(j11)
+    xp = xp_of(J)
+    one, zero = xp.ones_like(j11), xp.zeros_like(j11)
     out = [_mat([[one, zero], [zero, one]])]
     with np.errstate(all="ignore"):
         alpha = 0.5 * (j11 + j22)
         disc = 0.25 * (j11 - j22) ** 2 + j12 * j21
-        finite = np.isfinite(disc) & np.isfinite(alpha)
+        finite = xp.isfinite(disc) & xp.isfinite(alpha)
         complex_ = finite & (disc < 0)
-        beta = np.sqrt(np.where(complex_, -disc, 0.0))
+        beta = xp.sqrt(xp.where(complex_, -disc, 0.0))
         # complex: an eigenvector for alpha + i beta, (j12, alpha - j11 + i beta) or
         # (alpha - j22 + i beta, j21); real: one for l1 = alpha + sign(alpha) sqrt(disc)
-        l1 = alpha + np.where(alpha >= 0, 1.0, -1.0) * np.sqrt(np.where(complex_ | ~finite, 0.0, disc))
-        first = np.abs(j12) >= np.abs(j21)
-        xr = np.where(first, j12, np.where(complex_, alpha, l1) - j22)
-        xi = np.where(first, np.where(complex_, alpha, l1) - j11, j21)
-        nx = np.hypot(xr, xi)
+        l1 = alpha + xp.where(alpha >= 0, 1.0, -1.0) * xp.sqrt(xp.where(complex_ | ~finite, 0.0, disc))
+        first = xp.abs(j12) >= xp.abs(j21)
+        xr = xp.where(first, j12, xp.where(complex_, alpha, l1) - j22)
+        xi = xp.where(first, xp.where(complex_, alpha, l1) - j11, j21)
+        nx = xp.hypot(xr, xi)
         real_ok = finite & ~complex_
-        xr = np.where(real_ok & ~(nx > 0), 1.0, xr)
-        xi = np.where(real_ok & ~(nx > 0), 0.0, xi)
-        nx = np.hypot(xr, xi)
-        yr = np.where(complex_, np.where(first, 0.0, beta), -xi / nx)
-        yi = np.where(complex_, np.where(first, beta, 0.0), xr / nx)
-        ny = np.hypot(yr, yi)
-        good = finite & (nx > 0) & (ny > 0) & np.isfinite(nx) & np.isfinite(ny)
-        xr, xi = np.where(good, xr / nx, 1.0), np.where(good, xi / nx, 0.0)
-        yr, yi = np.where(good, yr / ny, 0.0), np.where(good, yi / ny, 1.0)
-        rho = np.where(good & complex_, ny / nx, 1.0)
+        xr = xp.where(real_ok & ~(nx > 0), 1.0, xr)
+        xi = xp.where(real_ok & ~(nx > 0), 0.0, xi)
+        nx = xp.hypot(xr, xi)
+        yr = xp.where(complex_, xp.where(first, 0.0, beta), -xi / nx)
+        yi = xp.where(complex_, xp.where(first, beta, 0.0), xr / nx)
+        ny = xp.hypot(yr, yi)
+        good = finite & (nx > 0) & (ny > 0) & xp.isfinite(nx) & xp.isfinite(ny)
+        xr, xi = xp.where(good, xr / nx, 1.0), xp.where(good, xi / nx, 0.0)
+        yr, yi = xp.where(good, yr / ny, 0.0), xp.where(good, yi / ny, 1.0)
+        rho = xp.where(good & complex_, ny / nx, 1.0)
         for j in range(-40, 41, 2):
-            t = np.clip(rho * 2.0 ** j, 2.0 ** -60, 2.0 ** 60)
+            t = xp.clip(rho * 2.0 ** j, 2.0 ** -60, 2.0 ** 60)
             T = _mat([[xr, t * yr], [xi, t * yi]])
             det = T[0, 0] * T[1, 1] - T[0, 1] * T[1, 0]
-            S = np.stack([np.stack([T[1, 1], -T[0, 1]]), np.stack([-T[1, 0], T[0, 0]])]) / det
-            S = np.where(good & np.isfinite(S).all(axis=(0, 1)), S, out[0])
+            S = xp.stack([xp.stack([T[1, 1], -T[0, 1]]), xp.stack([-T[1, 0], T[0, 0]])]) / det
+            S = xp.where(good & xp.isfinite(S).all(axis=(0, 1)), S, out[0])
             out.append(S)
     return out
 
 
 def _bc(a, shape):
-    """``np.broadcast_to`` where it does something (the step loop calls it a dozen times a
+    """``xp.broadcast_to`` where it does something (the step loop calls it a dozen times a
     step, mostly on arrays already of that shape)."""
-    return a if getattr(a, "shape", None) == shape else np.broadcast_to(a, shape)
+    return a if getattr(a, "shape", None) == shape else xp_of(a).broadcast_to(a, shape)
 
 
 def _probe(step, carry):
@@ -246,7 +300,8 @@ def _probe(step, carry):
 
 
 def recur(step, init, length):
-    """``carry, y = step(carry)`` ``length`` times on balls; the ys (list of balls)."""
+    """``carry, y = step(carry)`` ``length`` times on balls; the ys (a list of balls, or on
+    traced balls one stacked ball, the loop a ``lax.scan``)."""
     init = tuple(init)
     if not NORM or length == 0 or len(init) != 2 or not any(isinstance(c, Ball) for c in init):
         return componentwise(step, init, length)
@@ -268,6 +323,10 @@ def recur(step, init, length):
             return componentwise(step, init, length)
         if not all(isinstance(v, Ball) for v in p1 + p2 + h):
             return componentwise(step, init, length)
+        traced = _traced((init, p1, p2, h))
+        xp = xp_of(*(a for v in (x1, x2) + p1 + p2 + h for a in (v.m, v.r, v.e)))
+        if traced and CHECKS.get() is None:
+            return componentwise(step, init, length)     # nowhere to report the checks
         P = np.broadcast_shapes(P0, p1[0].shape, p1[1].shape, p2[0].shape, p2[1].shape)
         Y = np.broadcast_shapes(p1[2].shape, p2[2].shape)
         try:
@@ -280,18 +339,20 @@ def recur(step, init, length):
         # ``ball.Model.centre``) the difference joins the radii: |A - J64| <= R + |J - J64|
         Jc = _mat([[bc(p1[0].m), bc(p2[0].m)], [bc(p1[1].m), bc(p2[1].m)]])
         J = Jc.astype(np.float64)
-        cut = _up(np.abs(Jc - J).astype(np.float64))
+        cut = _up(xp.abs(Jc - J).astype(np.float64))
         Rr = _mat([[bc(p1[0].r), bc(p2[0].r)], [bc(p1[1].r), bc(p2[1].r)]]) + cut
         Re = _mat([[bc(p1[0].e), bc(p2[0].e)], [bc(p1[1].e), bc(p2[1].e)]]) + cut
         by = lambda a: _bc(a, Y)          # noqa: E731
         L1c, L2c = by(p1[2].m), by(p2[2].m)
         L1, L2 = L1c.astype(np.float64), L2c.astype(np.float64)
-        cut1, cut2 = _up(np.abs(L1c - L1).astype(np.float64)), _up(np.abs(L2c - L2).astype(np.float64))
+        cut1, cut2 = _up(xp.abs(L1c - L1).astype(np.float64)), _up(xp.abs(L2c - L2).astype(np.float64))
         Ly_r1, Ly_r2, Ly_e1, Ly_e2 = by(p1[2].r) + cut1, by(p2[2].r) + cut2, by(p1[2].e) + cut1, by(p2[2].e) + cut2
         H1, H2, Hy = bc(h[0].r), bc(h[1].r), by(h[2].r)
         # linearity, elementwise: no constant term, and the probes' matrix reproduces the step
-        # at pseudo-random carries (a coupling of elements or a nonlinearity shows at once)
-        if any(np.any(v.m != 0) for v in h):
+        # at pseudo-random carries (a coupling of elements or a nonlinearity shows at once);
+        # traced, the checks go to the compiled program's outputs (``CHECKS``)
+        linear = [xp.all(v.m == 0) for v in h]
+        if not traced and not all(linear):
             return componentwise(step, init, length)
         rng = np.random.default_rng(20101969)
         for _ in range(2):
@@ -299,43 +360,58 @@ def recur(step, init, length):
             q = _probe(step, (Ball.exact(v1, model), Ball.exact(v2, model)))
             want = (J[0, 0] * v1 + J[0, 1] * v2, J[1, 0] * v1 + J[1, 1] * v2,
                     L1 * by(v1) + L2 * by(v2))
-            scale = (np.abs(J[0, 0] * v1) + np.abs(J[0, 1] * v2), np.abs(J[1, 0] * v1) + np.abs(J[1, 1] * v2),
-                     np.abs(L1 * by(v1)) + np.abs(L2 * by(v2)))
+            scale = (xp.abs(J[0, 0] * v1) + xp.abs(J[0, 1] * v2), xp.abs(J[1, 0] * v1) + xp.abs(J[1, 1] * v2),
+                     xp.abs(L1 * by(v1)) + xp.abs(L2 * by(v2)))
             for got, w, s in zip(q, want, scale):
-                if not np.all(np.abs(got.m - w) <= 1e-9 * s + 1e-290):
+                ok = xp.all(xp.abs(got.m - w) <= 1e-9 * s + 1e-290)
+                if not traced and not ok:
                     return componentwise(step, init, length)
+                linear.append(ok)
+        if traced:
+            CHECKS.get().extend(linear)
 
         # the norm: per element the candidate S with the smallest predicted bound
-        norms = [_Norm(S, J, Rr, Re) for S in _candidates(J)]
-        pred = np.stack([n.predicted(length) for n in norms])
-        best = np.argmin(pred, axis=0)
-        pick = lambda f: np.choose(best, [f(n) for n in norms])  # noqa: E731
-        S = np.stack([np.stack([pick(lambda n, i=i, j=j: np.broadcast_to(n.S[i, j], P)) for j in (0, 1)])
-                      for i in (0, 1)])
+        if traced:
+            # the candidates side by side on a new axis (one program, not one per candidate:
+            # the same elementwise operations)
+            Sall = xp.stack([xp.broadcast_to(c, (2, 2) + P) for c in _candidates(J)], axis=2)
+            ax = lambda a: a[:, :, None]          # noqa: E731
+            pred = _Norm(Sall, ax(J), ax(Rr), ax(Re)).predicted(length)
+            best = xp.argmin(pred, axis=0)
+            S = xp.take_along_axis(Sall, best[None, None, None], axis=2)[:, :, 0]
+        else:
+            norms = [_Norm(S, J, Rr, Re) for S in _candidates(J)]
+            pred = np.stack([n.predicted(length) for n in norms])
+            best = np.argmin(pred, axis=0)
+            pick = lambda f: np.choose(best, [f(n) for n in norms])  # noqa: E731
+            S = np.stack([np.stack([pick(lambda n, i=i, j=j: np.broadcast_to(n.S[i, j], P)) for j in (0, 1)])
+                          for i in (0, 1)])
         N = _Norm(S, J, Rr, Re)
         rows0, rows1 = bc(N.rows[0]), bc(N.rows[1])
         lyn = N.row_norm(L1, L2)
         usable = N.ok
-        usable = True if usable.all() else usable      # where the norm's constants are not finite: inf
+        if not traced:
+            usable = True if usable.all() else usable      # where the norm's constants are not finite: inf
         Yusable = usable if usable is True else by(usable)
 
-    m1, m2 = np.broadcast_to(x1.m, P), np.broadcast_to(x2.m, P)
-    w1r, w2r = np.broadcast_to(x1.r, P), np.broadcast_to(x2.r, P)
-    w1e, w2e = np.broadcast_to(x1.e, P), np.broadcast_to(x2.e, P)
+    m1, m2 = xp.broadcast_to(x1.m, P), xp.broadcast_to(x2.m, P)
+    w1r, w2r = xp.broadcast_to(x1.r, P), xp.broadcast_to(x2.r, P)
+    w1e, w2e = xp.broadcast_to(x1.e, P), xp.broadcast_to(x2.e, P)
     Dr, De = N.of(w1r, w2r), N.of(w1e, w2e)
     # the componentwise carry beside it, from the same pieces: |A| <= |J| + R entrywise
-    aJ = np.abs(J)
+    aJ = xp.abs(J)
     Ar, Ae = _up(aJ + Rr), _up(aJ + Re)
-    aL1, aL2 = np.abs(L1), np.abs(L2)
-    outs = []
-    for _ in range(length):
+    aL1, aL2 = xp.abs(L1), xp.abs(L2)
+
+    def one(m1, m2, w1r, w2r, w1e, w2e, Dr, De):
+        """One step: the output's ball, and the next carry's centres and bounds."""
         with np.errstate(all="ignore"):
             q1, q2, qy = _probe(step, (Ball.exact(m1, model), Ball.exact(m2, model)))
             # the output: min(||L S^-1|| D, |L| |delta|) + R_y |delta| + loc_y (+ H_y)
             dyr = Ly_r1 * by(w1r) + Ly_r2 * by(w2r)
             dye = Ly_e1 * by(w1e) + Ly_e2 * by(w2e)
-            lin_r = np.minimum(_usable(lyn * by(Dr), Yusable), aL1 * by(w1r) + aL2 * by(w2r))
-            lin_e = np.minimum(_usable(lyn * by(De), Yusable), aL1 * by(w1e) + aL2 * by(w2e))
+            lin_r = xp.minimum(_usable(lyn * by(Dr), Yusable), aL1 * by(w1r) + aL2 * by(w2r))
+            lin_e = xp.minimum(_usable(lyn * by(De), Yusable), aL1 * by(w1e) + aL2 * by(w2e))
             yr = _up(lin_r + dyr + qy.r + Hy)
             ye = _up(lin_e + dye + qy.e)
             # the carry: in the norm, D_{n+1} <= G D_n + || |S| (loc + H) ||, and componentwise
@@ -348,11 +424,28 @@ def recur(step, init, length):
             c1e = _up(Ae[0, 0] * w1e + Ae[0, 1] * w2e + l1e)
             c2e = _up(Ae[1, 0] * w1e + Ae[1, 1] * w2e + l2e)
             # each bound feeds the other (both are bounds: the smaller is one)
-            w1r, w2r = np.minimum(c1r, _up(rows0 * nDr)), np.minimum(c2r, _up(rows1 * nDr))
-            w1e, w2e = np.minimum(c1e, _up(rows0 * nDe)), np.minimum(c2e, _up(rows1 * nDe))
-            Dr, De = np.minimum(nDr, N.of(w1r, w2r)), np.minimum(nDe, N.of(w1e, w2e))
-            outs.append(Ball(_bc(qy.m, Y), yr, ye, model))
-            m1, m2 = _bc(q1.m, P), _bc(q2.m, P)
+            w1r, w2r = xp.minimum(c1r, _up(rows0 * nDr)), xp.minimum(c2r, _up(rows1 * nDr))
+            w1e, w2e = xp.minimum(c1e, _up(rows0 * nDe)), xp.minimum(c2e, _up(rows1 * nDe))
+            Dr, De = xp.minimum(nDr, N.of(w1r, w2r)), xp.minimum(nDe, N.of(w1e, w2e))
+            y = (_bc(qy.m, Y), yr, ye)
+            return (_bc(q1.m, P), _bc(q2.m, P), w1r, w2r, w1e, w2e, Dr, De), y
+
+    carry = (m1, m2, w1r, w2r, w1e, w2e, Dr, De)
+    if traced:
+        import jax
+
+        f64 = lambda a: xp.asarray(a, np.float64)   # noqa: E731  (one carry type throughout)
+        carry = tuple(f64(xp.broadcast_to(a, P)) for a in carry)
+
+        def body(c, _):
+            c2, y = one(*c)
+            return tuple(f64(a) for a in c2), tuple(f64(a) for a in y)
+        _, (ym, yr, ye) = jax.lax.scan(body, carry, None, length=length)
+        return Ball(ym, yr, ye, model)
+    outs = []
+    for _ in range(length):
+        carry, (ym, yr, ye) = one(*carry)
+        outs.append(Ball(ym, yr, ye, model))
     return outs
 
 

@@ -12,6 +12,7 @@ centres are carried in; ``model(fmt, backend)`` makes one.
 from __future__ import annotations
 
 import functools
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +30,18 @@ class Model:
     only: object = None
     # the centres' type (float64, or long double for the float64 format where it is wider)
     centre: object = np.float64
+    # False: the balls are numpy arrays; True: jax arrays, traced into one compiled program
+    # (``accuracy.analysis.compiled``)
+    compiled: bool = False
+
+    @property
+    def xp(self):
+        """The balls' array module: numpy, or jax.numpy for the compiled analysis."""
+        if self.compiled:
+            import jax.numpy as jnp
+
+            return jnp
+        return np
 
     # the centres' constants, read at every rounding (a frozen dataclass still has a
     # __dict__, where functools.cached_property keeps them)
@@ -74,3 +87,16 @@ def centre_type(precision: int):
     if precision < 53:
         return np.float64
     return np.longdouble if np.finfo(np.longdouble).nmant > 52 else np.float64
+
+
+def xp_of(*arrays):
+    """The array module of a ball's parts: numpy, or jax.numpy where any of ``arrays`` is a
+    jax array (a value traced into the compiled analysis, ``accuracy.analysis.compiled``).
+    Constants stay numpy arrays in either case, so the analysis can still read them."""
+    jax = sys.modules.get("jax")
+    if jax is not None:
+        for a in arrays:
+            if isinstance(a, jax.Array):
+                return jax.numpy
+    return np
+

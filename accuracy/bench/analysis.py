@@ -2,11 +2,14 @@
 the plain kernel it analyses, as a ratio in the same run.
 
 The analysis runs the pipeline's own code on balls (``accuracy.analysis.ball``: a centre
-and two radii a value, every operation in numpy float64, a Python loop a recurrence step);
-the kernel is the compiled pipeline (``shading.pipeline``, jax-jit). Both are timed at
-``BenchConfig.analysis_sizes`` (the issue's 4096 scanlines x 1025 samples, float32) in
-interleaved rounds on rotating inputs, medians; the target
-(``targets.TARGETS['analysis_speed']``) is their ratio.
+and two radii a value), by each engine of ``BenchConfig.analysis_engines``: "jit", the
+balls traced into one compiled XLA program and a recurrence one scan
+(``accuracy.analysis.compiled``), and "numpy", every operation a numpy pass and a Python
+loop a recurrence step. The kernel is the compiled pipeline (``shading.pipeline``,
+jax-jit). Each engine and the kernel are timed at ``BenchConfig.analysis_sizes`` (the
+issue's 4096 scanlines x 1025 samples, float32) in interleaved rounds on rotating inputs,
+medians, the compilation left in the warm-up call; the target
+(``targets.TARGETS['analysis_speed']``) is the ratio of the "jit" engine.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ from __future__ import annotations
 from . import machine
 from .harness import against_pipeline, inputs, section_result
 from .targets import TARGETS
+
+TARGET_ENGINE = "jit"        # the engine a user runs for speed; results before it was recorded were numpy's
 
 
 def time_analysis(cfg, methods_, log, env=None) -> dict:
@@ -27,26 +32,35 @@ def time_analysis(cfg, methods_, log, env=None) -> dict:
     for S, k in cfg.analysis_sizes:
         sets = inputs(cfg.seed, S, cfg.input_sets)
         for m in methods_:
-            p, a = against_pipeline(m, sets, k, dtype, backend, "analysis",
-                                    lambda *a: analysis.bound(*a, dtype=dtype, backend=backend), cfg.analysis_repeats)
-            ratio = a["seconds"] / p["seconds"]
-            rec = {"method": m, "backend": backend, "dtype": dtype, "scanlines": S, "k": k,
-                   "seconds_kernel": p["seconds"], "seconds_analysis": a["seconds"], "ratio": ratio,
-                   "ns_per_pixel_analysis": a["seconds"] / (S * (k + 1)) * 1e9,
-                   "runs": a["runs"], "limit": t.limit, "met": t.met(ratio)}
-            recs.append(rec)
-            log(f"  analysis {m:<16} {S:>6} x {k + 1:<5} bound {rec['seconds_analysis'] * 1e3:9.1f} ms  kernel "
-                f"{rec['seconds_kernel'] * 1e3:7.3f} ms  x {ratio:.0f}")
-    return section_result(env, cfg, cfg.analysis_sizes, cfg.analysis_repeats, dtype, backend, methods_, recs)
+            for engine in cfg.analysis_engines:
+                p, a = against_pipeline(
+                    m, sets, k, dtype, backend, "analysis",
+                    lambda *a, engine=engine: analysis.bound(*a, dtype=dtype, backend=backend, engine=engine),
+                    cfg.analysis_repeats)
+                ratio = a["seconds"] / p["seconds"]
+                rec = {"method": m, "engine": engine, "backend": backend, "dtype": dtype, "scanlines": S, "k": k,
+                       "seconds_kernel": p["seconds"], "seconds_analysis": a["seconds"], "ratio": ratio,
+                       "ns_per_pixel_analysis": a["seconds"] / (S * (k + 1)) * 1e9,
+                       "runs": a["runs"], "limit": t.limit, "met": t.met(ratio)}
+                recs.append(rec)
+                log(f"  analysis {m:<16} {engine:<5} {S:>6} x {k + 1:<5} bound {rec['seconds_analysis'] * 1e3:9.1f} ms"
+                    f"  kernel {rec['seconds_kernel'] * 1e3:7.3f} ms  x {ratio:.0f}")
+    out = section_result(env, cfg, cfg.analysis_sizes, cfg.analysis_repeats, dtype, backend, methods_, recs)
+    out["config"]["engines"] = list(cfg.analysis_engines)
+    return out
 
 
 def analysis_rows(result: dict) -> list:
     """(what, target, measured, met) for the targets table: the target's methods."""
     t = TARGETS["analysis_speed"]
     rows = []
-    for r in result.get("records", []):
-        if r["method"] in t.params["methods"]:
-            rows.append((f"{r['method']}, {r['dtype']}, {r['scanlines']} x {r['k'] + 1}: `analysis.bound` over "
+    records = result.get("records", [])
+    # the target's engine where it was measured (records from before the engines: numpy's)
+    engine = TARGET_ENGINE if any(r.get("engine") == TARGET_ENGINE for r in records) else "numpy"
+    for r in records:
+        if r["method"] in t.params["methods"] and r.get("engine", "numpy") == engine:
+            rows.append((f"{r['method']}, {r['dtype']}, {r['scanlines']} x {r['k'] + 1}: `analysis.bound` "
+                         f"(engine {r.get('engine', 'numpy')}) over "
                          f"the {r['backend']} kernel", t.what,
                          f"{r['ratio']:.0f} x ({r['seconds_analysis'] * 1e3:.0f} ms against "
                          f"{r['seconds_kernel'] * 1e3:.2f} ms, same rounds; section 'The cost of the analysis')",
@@ -63,14 +77,19 @@ def section(result: dict) -> list:
     L = ["## The cost of the analysis: `analysis.bound` against its kernel", "",
          f"`accuracy bench --only analysis` (issue 10); the bound's rounding model for {c['backend']}, "
          f"{c['dtype']}; medians of {c['repeats']} interleaved rounds, inputs rotating over {c['input_sets']} "
-         f"sets, seed {c['seed']}. The analysis runs the pipeline's own code on balls in numpy (three float64 "
-         "arrays a value, a Python loop a recurrence step); the kernel is the compiled pipeline. The target is "
-         f"{t.what} ({', '.join(t.params['methods'])}); what would reach it is the analysis compiled as the "
-         "kernel is (the balls under jax.jit, a recurrence as one scan), which it is not yet.", ""]
+         f"sets, seed {c['seed']}. The analysis runs the pipeline's own code on balls (a centre and two "
+         "float64 radii a value), by two engines: `jit` traces it into one compiled XLA program, a recurrence "
+         "one scan (`accuracy.analysis.compiled`; its compilation is left in the warm-up call), and `numpy` "
+         "runs every operation as numpy passes and a recurrence step as a Python loop (the reference). The "
+         f"kernel is the compiled pipeline. The target is {t.what} ({', '.join(t.params['methods'])}, engine "
+         f"{TARGET_ENGINE}). A ball operation is about ten float64 operations where the kernel's is one "
+         "float32 one, and a recurrence's step carries its deviation in a norm beside the radii: the ratio "
+         "left is that arithmetic, not the engine's overhead.", ""]
     L += header(result["environment"]) + [""]
-    L += ["| method | scanlines x samples | analysis ms | kernel ms | ratio | analysis ns/pixel |",
-          "|---|---|---|---|---|---|"]
+    L += ["| method | engine | scanlines x samples | analysis ms | kernel ms | ratio | analysis ns/pixel |",
+          "|---|---|---|---|---|---|---|"]
     for r in result["records"]:
-        L.append(f"| {r['method']} | {r['scanlines']} x {r['k'] + 1} | {r['seconds_analysis'] * 1e3:.0f} | "
+        L.append(f"| {r['method']} | {r.get('engine', 'numpy')} | {r['scanlines']} x {r['k'] + 1} | "
+                 f"{r['seconds_analysis'] * 1e3:.0f} | "
                  f"{r['seconds_kernel'] * 1e3:.3f} | {r['ratio']:.0f} | {r['ns_per_pixel_analysis']:.0f} |")
     return L + [""]

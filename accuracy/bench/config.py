@@ -57,6 +57,7 @@ class BenchConfig:
     analysis_sizes: tuple = ((4096, 1024),)
     analysis_repeats: int = 3
     analysis_methods: tuple = ("demoivre", "slerp", "phong", "chebyshev")
+    analysis_engines: tuple = ("jit", "numpy")     # analysis.ENGINES: the target is read off "jit"
     # -- point lights (issue 14: bench.point_light): every light method beside the directional pipeline --
     point_light_sizes: tuple = ((4096, 1024), (16384, 7))
     point_light_numpy_sizes: tuple = ((512, 1024), (2048, 7))
