@@ -49,7 +49,10 @@ def _check(method, dtype, backend, k=12, seed=2900, **kw):
 
 @pytest.mark.parametrize("method, dtype, backend", [
     ("gouraud", "float16", "jax"), ("phong", "bfloat16", "numpy"), ("slerp", "float32", "jax"),
-    ("demoivre", "float32", "jax"), ("chebyshev", "bfloat16", "numpy")])
+    ("demoivre", "float32", "jax"), ("chebyshev", "bfloat16", "numpy"),
+    # forward differences add a constant a step: recur's check fails in the program, and
+    # the program built componentwise runs, as numpy's loop does
+    ("quadratic", "float32", "numpy")])
 def test_the_compiled_engine_gives_the_numpy_bound(method, dtype, backend):
     _check(method, dtype, backend)
 
@@ -64,8 +67,14 @@ def test_the_compiled_engine_gives_the_numpy_bound_everywhere(method, dtype, bac
 
 def test_the_compiled_engine_follows_the_fallback_branch_and_ragged_k():
     # eps between the design's small angles: some scanlines take the constant fallback
-    fast, _ = _check("slerp", "float32", "jax", k=np.array([1, 5, 12, 3] * 5), eps=1e-3)
-    assert (fast[:, 13:] == 0).all()
+    from accuracy import shading
+
+    k = np.array([1, 5, 12, 3] * 4)
+    fast, _ = _check("slerp", "float32", "jax", k=k, eps=1e-3)
+    assert (fast[np.arange(13) > k[:, None]] == 0).all() and (fast[np.arange(13) <= k[:, None]] > 0).all()
+    na, nb, light = _design("float32", 2900 + 20)
+    taken = np.asarray(shading.fallback_taken("slerp", na, nb, light, k, dtype="float32", backend="jax", eps=1e-3))
+    assert 0 < taken.sum() < len(k)       # both branches in the batch
 
 
 def test_float64_and_point_lights_stay_on_the_numpy_engine():
@@ -82,8 +91,8 @@ def test_an_unknown_engine_is_refused():
 
 
 def test_a_traced_step_that_is_not_linear_is_reported():
-    # recur's checks cannot stop a traced program: they come back as booleans, and the
-    # compiled engine gives way to numpy where one is false
+    # recur's checks cannot stop a traced program: they come back as booleans, and where
+    # one is false the compiled engine runs its componentwise program
     import jax
     import jax.numpy as jnp
 

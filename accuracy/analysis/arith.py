@@ -76,14 +76,15 @@ def floor(x):
     computed and exact value's floor lies between the floors of the interval's end points
     (taken one float64 step outward, past the end points' own rounding)."""
     if not isinstance(x, Ball):
-        return np.floor(x)
+        return B.xp_of(x).floor(x)
     m, r, e = x._full()
-    c = np.floor(m)
-    lo_r = np.floor(np.nextafter(m - r, -np.inf))
-    hi_r = np.floor(np.nextafter(m + r, np.inf))
-    lo_e = np.floor(np.nextafter(m - e, -np.inf))
-    hi_e = np.floor(np.nextafter(m + e, np.inf))
-    return Ball(c, np.maximum(c - lo_r, hi_r - c), np.maximum(c - lo_e, hi_e - c), x.model)
+    xp = B.xp_of(m, r, e)
+    c = xp.floor(m)
+    lo_r = xp.floor(xp.nextafter(m - r, -np.inf))
+    hi_r = xp.floor(xp.nextafter(m + r, np.inf))
+    lo_e = xp.floor(xp.nextafter(m - e, -np.inf))
+    hi_e = xp.floor(xp.nextafter(m + e, np.inf))
+    return Ball(c, xp.maximum(c - lo_r, hi_r - c), xp.maximum(c - lo_e, hi_e - c), x.model)
 
 
 def lookup_exact(values, index, size=None):
@@ -96,22 +97,29 @@ def lookup_exact(values, index, size=None):
     comp = exact.astype(B._np_dtype(model.dtype)).astype(np.float64)
     n = len(exact)
     m, r, e = index._full()
-    clip = lambda v: np.clip(v, 0, n - 1).astype(np.int64)
-    centre = comp[clip(np.rint(m))]
+    xp = B.xp_of(m, r, e)
+    traced = xp is not np
+    slack_e = 2.0 ** -52 * np.abs(exact).max(initial=0.0)
+    if traced:
+        comp, exact = xp.asarray(comp), xp.asarray(exact)
+    clip = lambda v: xp.clip(v, 0, n - 1).astype(np.int64)   # noqa: E731
+    centre = comp[clip(xp.rint(m))]
 
     def spread(table, rad, slack):
-        lo = clip(np.ceil(np.nextafter(m - rad, -np.inf)))
-        hi = clip(np.floor(np.nextafter(m + rad, np.inf)))
+        lo = clip(xp.ceil(xp.nextafter(m - rad, -np.inf)))
+        hi = clip(xp.floor(xp.nextafter(m + rad, np.inf)))
         width = hi - lo
-        out = np.abs(table[lo] - centre)
+        out = xp.abs(table[lo] - centre)
         wide = width > 64
-        for d in range(1, int(min(width.max(initial=0), 64)) + 1):
-            out = np.maximum(out, np.where(d <= width, np.abs(table[np.minimum(lo + d, n - 1)] - centre), 0.0))
-        if wide.any():
-            out = np.where(wide, np.maximum(np.abs(table.max() - centre), np.abs(table.min() - centre)), out)
+        # traced, the widths are unknown while the program is built: all 64 offsets
+        reach = 64 if traced else int(min(width.max(initial=0), 64))
+        for d in range(1, reach + 1):
+            out = xp.maximum(out, xp.where(d <= width, xp.abs(table[xp.minimum(lo + d, n - 1)] - centre), 0.0))
+        if traced or wide.any():
+            out = xp.where(wide, xp.maximum(xp.abs(table.max() - centre), xp.abs(table.min() - centre)), out)
         return out + slack
     r_out = spread(comp, r, 0.0)
-    e_out = spread(exact, e, 2.0 ** -52 * np.abs(exact).max(initial=0.0))
+    e_out = spread(exact, e, slack_e)
     return Ball(centre, B._up(r_out), B._up(e_out), model)
 
 

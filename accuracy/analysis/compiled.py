@@ -14,15 +14,26 @@ on the side of the bound:
 - the tests a numpy ball makes of a whole array before adding a term (``low.any()``:
   could a value underflow?) are elementwise here, so the terms are the same;
 - XLA may contract the centres' and radii's float64 expressions into fused multiply-adds
-  and, on CPU, treats float64 subnormals as the LLVM attribute ``denormal-fp-math =
-  preserve-sign`` allows. A contraction drops a rounding (the centres' model admits it;
-  the radii are rounded up by a factor, ``ball.UP``, far above a few float64 roundings);
-  a flushed float64 subnormal moves a radius by less than 2^-1022. Every bound is raised
-  by ``FLUSH`` (2^-800), far above what those flushes can add up to through the
-  analysis's growth factors, and far below any error a format can make;
+  (a contraction drops a rounding: the centres' model admits it, and the radii are
+  rounded up by a factor, ``ball.UP``, far above a few float64 roundings), and on CPU it
+  compiles under the LLVM attribute ``denormal-fp-math = preserve-sign``, so a float64
+  subnormal may read as zero. A radius of zero means "exact" (no underflow term follows),
+  so every positive radius is held at 2^-1022 or more (``ball._up_traced``) and the
+  centre's underflow term is the smallest normal, not the subnormal spacing. What a flush
+  can still drop is a term below 2^-1022 inside one expression; where that makes a
+  radius zero, the unrounded result it bounds lies within N 2^-1022 of a zero centre, and
+  no nonzero sum, product or quotient of numbers of these formats is that small (the
+  least is 2^-298, a product of two float32 subnormals), so the value is exactly zero, as
+  the zero radius says. Elsewhere the dropped terms are below 2^-1000 and every bound
+  is raised by ``FLUSH`` (2^-800), far above what they can add up to through the
+  analysis's growth factors and far below any error a format can make. (After an exact
+  zero the numpy engine marks its radius with a float64 subnormal and so adds the
+  format's smallest normal; the compiled engine may not: the one place it is tighter.)
 - the checks ``recur`` makes of a step (linear in its carry, no constant term) cannot
   stop a traced program: they are returned beside the bound (``recur.CHECKS``), and where
-  one fails the numpy analysis runs instead.
+  one fails (the forward differences of the fast-Phong methods add a constant) the
+  program built with ``recur.COMPONENTWISE`` runs instead, as numpy takes its
+  componentwise loop then.
 
 Only formats narrower than float64 are compiled: their centres are float64 (u_c = 2^-53),
 as in numpy. For float64 the numpy analysis carries its centres in long double, which
@@ -85,8 +96,9 @@ def _registered():
 
 
 @functools.lru_cache(maxsize=64)
-def _program(cfg, model, use_fallback):
-    """``shading.compute`` on traced balls: (na, nb, light, k, eps) -> (bound, checks)."""
+def _program(cfg, model, use_fallback, componentwise=False):
+    """``shading.compute`` on traced balls: (na, nb, light, k, eps) -> (bound, checks passed);
+    ``componentwise``: every recurrence as its componentwise loop (no checks)."""
     import jax
     import jax.numpy as jnp
 
@@ -97,11 +109,12 @@ def _program(cfg, model, use_fallback):
     def run(na, nb, light, k, eps):
         args = [_ball.Ball.exact(a, model) for a in (na, nb, light)]
         checks = []
-        token = _recur.CHECKS.set(checks)
+        token, token_c = _recur.CHECKS.set(checks), _recur.COMPONENTWISE.set(componentwise)
         try:
             out, _ = shading.compute(cfg_, *args, None, k, eps, None, bk=bk, ops=ops)
         finally:
             _recur.CHECKS.reset(token)
+            _recur.COMPONENTWISE.reset(token_c)
         b = out.bound()[0] + FLUSH                      # (S, steps+1): diffuse
         ok = jnp.all(jnp.stack([jnp.asarray(c, bool) for c in checks])) if checks else jnp.asarray(True)
         return b, ok
@@ -112,8 +125,8 @@ def _program(cfg, model, use_fallback):
 def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos", eps=0.0,
           fallback="constant", normalize=True):
     """``accuracy.analysis.bound`` (diffuse, a directional light) by the compiled analysis:
-    the same per-sample bound, or None where it does not apply (float64, or a step that
-    failed ``recur``'s checks: then the numpy analysis is the one to run)."""
+    the same per-sample bound, or None where it does not apply (float64: then the numpy
+    analysis is the one to run)."""
     import jax
 
     from . import check_assumptions
@@ -127,20 +140,20 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     model = dataclasses.replace(_ball.model(fmt, backend), compiled=True)
     a_na, a_nb, a_light, _, kk = shading._arguments(cfg, batch, fmt)
     arrays = [np.asarray(a, np.float64) for a in (a_na, a_nb, a_light)]
+    def run(use_fallback, eps_):
+        out, ok = _program(cfg, model, use_fallback)(*arrays, kk, eps_)
+        if not bool(ok):        # a step failed recur's checks: numpy's componentwise loop
+            out, _ = _program(cfg, model, use_fallback, True)(*arrays, kk, eps_)
+        return np.asarray(out)
+
     with jax.enable_x64(True):
-        out, ok = _program(cfg, model, False)(*arrays, kk, 0.0)
-        if not bool(ok):
-            return None
-        out = np.asarray(out)
+        out = run(False, 0.0)
         if cfg.use_fallback:
             taken = shading.fallback_taken(method, na, nb, light, k, dtype=dtype, backend=backend,
                                            setup=setup, eps=eps, fallback=fallback, normalize=normalize)
             taken = np.asarray(taken).reshape(batch.size)
             if taken.any():
-                fb, ok = _program(cfg, model, True)(*arrays, kk, np.inf)
-                if not bool(ok):
-                    return None
-                out = np.where(taken[:, None], np.asarray(fb), out)
+                out = np.where(taken[:, None], run(True, np.inf), out)
     if np.ndim(batch.k):
         out = np.where(np.arange(batch.steps + 1) <= batch.k[:, None], out, 0.0)
     return out.reshape(batch.shape + (batch.steps + 1,))

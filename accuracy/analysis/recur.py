@@ -132,8 +132,10 @@ def _traced(tree):
 
 # where the compiled analysis collects the checks it cannot make while tracing (is a step
 # linear in its carry?): ``accuracy.analysis.compiled`` sets a list of traced booleans, its
-# program returns them, and it reruns the analysis in numpy where one of them failed
+# program returns them, and where one of them failed it runs its program built with
+# COMPONENTWISE set, as numpy takes the componentwise loop then
 CHECKS = contextvars.ContextVar("accuracy_analysis_recur_checks", default=None)
+COMPONENTWISE = contextvars.ContextVar("accuracy_analysis_recur_componentwise", default=False)
 
 
 def _up(x):
@@ -303,7 +305,8 @@ def recur(step, init, length):
     """``carry, y = step(carry)`` ``length`` times on balls; the ys (a list of balls, or on
     traced balls one stacked ball, the loop a ``lax.scan``)."""
     init = tuple(init)
-    if not NORM or length == 0 or len(init) != 2 or not any(isinstance(c, Ball) for c in init):
+    if (not NORM or COMPONENTWISE.get() or length == 0 or len(init) != 2
+            or not any(isinstance(c, Ball) for c in init)):
         return componentwise(step, init, length)
     like = next(c for c in init if isinstance(c, Ball))
     model = like.model
