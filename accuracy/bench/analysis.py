@@ -83,8 +83,8 @@ def section(result: dict) -> list:
          "runs every operation as numpy passes and a recurrence step as a Python loop (the reference). The "
          f"kernel is the compiled pipeline. The target is {t.what} ({', '.join(t.params['methods'])}, engine "
          f"{TARGET_ENGINE}). A ball operation is about ten float64 operations where the kernel's is one "
-         "float32 one, and a recurrence's step carries its deviation in a norm beside the radii: the ratio "
-         "left is that arithmetic, not the engine's overhead.", ""]
+         "float32 one, and a recurrence's step also carries its deviation in a norm beside the radii, one "
+         "step after another.", ""]
     L += header(result["environment"]) + [""]
     L += ["| method | engine | scanlines x samples | analysis ms | kernel ms | ratio | analysis ns/pixel |",
           "|---|---|---|---|---|---|---|"]
