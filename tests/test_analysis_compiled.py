@@ -20,7 +20,11 @@ DTYPES = ["float16", "bfloat16", "float32"]
 
 def _design(dtype, seed):
     parts = [samples.corners(dtype, d, 4, seed=seed + i) for i, d in enumerate(samples.CORNERS)]
-    return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
+    na, nb, light = (np.concatenate([p[i] for p in parts]) for i in range(3))
+    # and exact zeros: axis-aligned normals and lights (components 0, dot products 0)
+    axes = np.array([[[0, 0, 1], [1, 0, 0], [0, 1, 0]], [[1, 0, 0], [0, 1, 0], [0, 0, 1]]], np.float64)
+    return (np.concatenate([na, axes[:, 0]]), np.concatenate([nb, axes[:, 1]]),
+            np.concatenate([light, axes[:, 2]]))
 
 
 def _tiny(dtype):
@@ -42,19 +46,42 @@ def _check(method, dtype, backend, k=12, seed=2900, **kw):
     # an exact zero whose radius it marks with a float64 subnormal, which XLA may flush
     fin = np.isfinite(ref)
     assert np.array_equal(fin, np.isfinite(fast))
-    slack = 1e-6 * ref[fin] + 4 * _tiny(dtype)
-    assert np.all(np.abs(fast[fin] - ref[fin]) <= slack), np.max(np.abs(fast[fin] - ref[fin]) / ref[fin])
+    # never below numpy's by more than 1e-7 of the bound, but after an exact zero (t = 0 / k
+    # at n = 0, the dot products of the axis-aligned scanlines) by a few of the format's
+    # smallest normals; above it by 1e-5 at most (the centres' wider margins for XLA's library
+    # and rewrites, which the acos of a cosine near 1 magnifies at the smallest angles)
+    tiny = _tiny(dtype)
+    after_zero = (np.arange(ref.shape[-1]) == 0) | (ref < 64 * tiny)
+    floor = ref * (1 - 1e-7) - np.where(after_zero, 4 * tiny, 0.0)
+    assert np.all((fast >= floor)[fin]), np.max((floor - fast)[fin])
+    assert np.all((fast <= ref * (1 + 1e-5) + 1e-290)[fin]), np.max((fast / ref)[fin])
     return fast, ref
 
 
 @pytest.mark.parametrize("method, dtype, backend", [
     ("gouraud", "float16", "jax"), ("phong", "bfloat16", "numpy"), ("slerp", "float32", "jax"),
-    ("demoivre", "float32", "jax"), ("chebyshev", "bfloat16", "numpy"),
-    # forward differences add a constant a step: recur's check fails in the program, and
-    # the program built componentwise runs, as numpy's loop does
-    ("quadratic", "float32", "numpy")])
+    ("demoivre", "float32", "jax"), ("chebyshev", "bfloat16", "numpy"), ("angular", "float16", "jax")])
 def test_the_compiled_engine_gives_the_numpy_bound(method, dtype, backend):
     _check(method, dtype, backend)
+
+
+@pytest.mark.parametrize("method, dtype, setup", [("slerp", "float32", "atan2"), ("demoivre", "float16", "halving:3"),
+                                                  ("slerp", "bfloat16", "maclaurin:4")])
+def test_the_compiled_engine_runs_every_setup(method, dtype, setup):
+    _check(method, dtype, "jax", setup=setup)
+
+
+def test_a_step_with_a_constant_runs_the_componentwise_program(monkeypatch):
+    # forward differences add a constant a step: recur's check fails inside the program,
+    # and the program built with every recurrence componentwise runs, as numpy's loop does
+    built = []
+    program = compiled._program
+    monkeypatch.setattr(compiled, "_program", lambda *a: built.append(a[2:]) or program(*a))
+    _check("quadratic", "float32", "numpy")
+    assert built == [(False,), (False, True)]
+    built.clear()
+    _check("demoivre", "bfloat16", "numpy", k=5)        # linear: the norm's program only
+    assert built == [(False,)]
 
 
 @pytest.mark.slow
@@ -70,6 +97,7 @@ def test_the_compiled_engine_follows_the_fallback_branch_and_ragged_k():
     from accuracy import shading
 
     k = np.array([1, 5, 12, 3] * 4)
+    k = np.concatenate([k, [7, 2]])        # the design's two axis-aligned scanlines
     fast, _ = _check("slerp", "float32", "jax", k=k, eps=1e-3)
     assert (fast[np.arange(13) > k[:, None]] == 0).all() and (fast[np.arange(13) <= k[:, None]] > 0).all()
     na, nb, light = _design("float32", 2900 + 20)
@@ -77,12 +105,20 @@ def test_the_compiled_engine_follows_the_fallback_branch_and_ragged_k():
     assert 0 < taken.sum() < len(k)       # both branches in the batch
 
 
-def test_float64_and_point_lights_stay_on_the_numpy_engine():
+def test_float64_point_lights_and_attribution_stay_on_the_numpy_engine():
+    from accuracy import PointLight
+
     na, nb, light = _design("float64", 2990)
     a = analysis.bound("slerp", na, nb, light, 6, dtype="float64", backend="jax", engine="jit")
     b = analysis.bound("slerp", na, nb, light, 6, dtype="float64", backend="jax")
     assert np.array_equal(a, b)          # long double centres: no XLA type for them
     assert compiled.bound("slerp", na, nb, light, 6, dtype="float64") is None
+    na, nb, light = _design("float32", 2991)
+    att = analysis.bound("slerp", na, nb, light, 6, by_operation=True, engine="jit")
+    assert np.array_equal(att.bound, analysis.bound("slerp", na, nb, light, 6))
+    pl = PointLight([[0.3, 0.2, 3.0]], [[0.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]])
+    one = dict(method="phong", na=na[:1], nb=nb[:1], light=pl, k=6)
+    assert np.array_equal(analysis.bound(**one, engine="jit"), analysis.bound(**one))
 
 
 def test_an_unknown_engine_is_refused():

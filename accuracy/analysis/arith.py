@@ -111,6 +111,8 @@ def lookup_exact(values, index, size=None):
         width = hi - lo
         out = xp.abs(table[lo] - centre)
         wide = width > 64
+        if traced:             # a NaN index (numpy would refuse it) reads as 0 in XLA: no bound
+            wide = wide | ~xp.isfinite(m - rad) | ~xp.isfinite(m + rad)
         # traced, the widths are unknown while the program is built: all 64 offsets
         reach = 64 if traced else int(min(width.max(initial=0), 64))
         for d in range(1, reach + 1):

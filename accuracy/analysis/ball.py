@@ -289,7 +289,9 @@ class Ball:
         if self.model.only is not None and not self.model.only.counts(kind):
             return Ball._of(m, _up(r), _up(e), self.model)
         am = xp.abs(m)
-        uc = self.model.uc if rounded else 0.0
+        # XLA may compute a centre's division by a constant as a product with its reciprocal:
+        # two float64 roundings where the model has one
+        uc = (self.model.uc * (2 if kind == "div" else 1)) if rounded else 0.0
         amu = am * uc
         rn = r + amu
         if u:
@@ -299,7 +301,7 @@ class Ball:
         rn = rn + xp.where(low & ((am > 0) | (r > 0)), tiny, 0.0)
         # the centre's underflow: its subnormal spacing in numpy; here its smallest normal,
         # which a flush to zero cannot erase (``_up_traced``)
-        c = xp.where(am < self.model.tiny_c, TINY64, 0.0)
+        c = xp.where(am < self.model.tiny_c, self.model.sub_c, 0.0)
         return Ball._of(m, _up(rn + c), _up(en + c), self.model)
 
     def __add__(self, other):

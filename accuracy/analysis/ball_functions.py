@@ -24,6 +24,12 @@ SQRT3 = math.sqrt(3.0)
 from .ball import UP, Ball, Cond, _cond, _up, binade
 from .rounding import xp_of
 
+def _sub(model):
+    """The float64 centres' subnormal spacing, the unit of their underflow: 2^-1074, or in
+    the compiled analysis (XLA may flush subnormals to zero) the smallest normal 2^-1022."""
+    return 2.0 ** -1022 if model.compiled else 2.0 ** -1074
+
+
 def _libm_round(b: Ball, m, r, e, function: str) -> Ball:
     """Add a library function's declared error and the centre's own evaluation to a ball
     whose r, e already hold the propagated input error."""
@@ -35,7 +41,9 @@ def _libm_round(b: Ball, m, r, e, function: str) -> Ball:
     # the centres' own evaluation of the centre and of the end points: within 4 ulps of
     # their type (glibc's double and long double acos, sin, cos, sqrt are within 1 or 2;
     # the margin covers the end-point evaluations too)
-    c64 = 8 * b.model.uc * (am + r) + 1e-300
+    # (the compiled analysis's centres are XLA's functions - its float64 acos within 1.3-1.5
+    # ulps, sqrt, sin, cos, atan2 within 0.51 measured here - and twice the margin)
+    c64 = (16 if b.model.compiled else 8) * b.model.uc * (am + r) + 1e-300
     # ulp(y) = 2u 2^max(floor(log2 |y|), emin) (the declared errors' unit): the binade of
     # |f(x^)| <= |m| + r + c64, and the smallest normal's below it
     ulp_hi = 2 * b.model.u * xp.maximum(binade((am + r + c64) * UP), b.model.tiny)
@@ -187,7 +195,7 @@ def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
         big_r = xp.sqrt((vr * vr).sum(-1)) * UP
         big_e = xp.sqrt((ve * ve).sum(-1)) * UP
         mh = vm / xp.where(rho_c > 0, rho_c, 1.0)[..., None]   # m / |m|, within 4 u64 of it
-        off = (xp.abs(q.m - mh) + 4 * model.uc * xp.abs(mh)).astype(xp.float64) * UP + 2.0 ** -1074
+        off = (xp.abs(q.m - mh) + 4 * model.uc * xp.abs(mh)).astype(xp.float64) * UP + _sub(model)
 
         def dw(big):
             lo = xp.maximum(rho - big, 0.0)
@@ -252,7 +260,7 @@ class UnitBall(Ball):
             a_hi = na + xp.sqrt((ar * ar).sum(-1)) * UP
             a_ex = na + xp.sqrt((ae * ae).sum(-1)) * UP
             c64 = ((4 * self.model.uc * xp.abs(am * bm).sum(-1) + xp.abs(out.m - (am * bm).sum(-1)))
-                   .astype(xp.float64) * UP + 3 * 2.0 ** -1074)
+                   .astype(xp.float64) * UP + 3 * _sub(self.model))
             r = a_hi * self.norm_r + (xp.abs(bm) * ar).sum(-1) + g3 * a_hi * (nb + self.norm_r) + 6 * tiny + c64
             e = a_ex * self.norm_e + (xp.abs(bm) * ae).sum(-1) + c64
             r, e = _up(r), _up(e)

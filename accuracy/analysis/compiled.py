@@ -6,39 +6,55 @@ Here the same code (``shading.compute`` on ``BallOps``, every function of
 ``accuracy.analysis.ball``) is traced with jax arrays in the balls' places: each ball
 operation becomes a few elementwise XLA operations that fuse, and ``recur``'s step loop
 becomes one ``lax.scan`` (``accuracy.analysis.recur``). The program is compiled once per
-method, format, backend, shape and k and cached.
+method, format, backend, setup, shape and largest k (a per-scanline k and eps are its
+arguments) and cached.
 
-Same analysis, same model (``accuracy.analysis.ball``), with three differences, each
-on the side of the bound:
+Same analysis, same model (``accuracy.analysis.ball``), with these differences, each on
+the side of the bound:
 
 - the tests a numpy ball makes of a whole array before adding a term (``low.any()``:
   could a value underflow?) are elementwise here, so the terms are the same;
-- XLA may contract the centres' and radii's float64 expressions into fused multiply-adds
-  (a contraction drops a rounding: the centres' model admits it, and the radii are
-  rounded up by a factor, ``ball.UP``, far above a few float64 roundings), and on CPU it
-  compiles under the LLVM attribute ``denormal-fp-math = preserve-sign``, so a float64
-  subnormal may read as zero. A radius of zero means "exact" (no underflow term follows),
-  so every positive radius is held at 2^-1022 or more (``ball._up_traced``) and the
-  centre's underflow term is the smallest normal, not the subnormal spacing. What a flush
-  can still drop is a term below 2^-1022 inside one expression; where that makes a
-  radius zero, the unrounded result it bounds lies within N 2^-1022 of a zero centre, and
-  no nonzero sum, product or quotient of numbers of these formats is that small (the
-  least is 2^-298, a product of two float32 subnormals), so the value is exactly zero, as
-  the zero radius says. Elsewhere the dropped terms are below 2^-1000 and every bound
-  is raised by ``FLUSH`` (2^-800), far above what they can add up to through the
-  analysis's growth factors and far below any error a format can make. (After an exact
-  zero the numpy engine marks its radius with a float64 subnormal and so adds the
-  format's smallest normal; the compiled engine may not: the one place it is tighter.)
+- the centres' operations are XLA's: its float64 library functions (measured on 10^4
+  arguments each against mpmath: acos within 1.31 float64 ulps, sqrt, sin, cos and atan2
+  within 0.51; another review measured acos at 1.52), its fused multiply-adds (one
+  rounding fewer), and its rewrites of float64 expressions: a division by a constant as a
+  product with the reciprocal (two roundings where the model has one), (a / b) / c as
+  a / (b c) (as many). A centre's division is taken with twice float64's unit roundoff,
+  and the margin for a library function's centre and end points is 16 float64 units
+  (``ball_functions._libm_round``: at least 8 ulps for two evaluations, against 4 for
+  glibc's in numpy). The radii's expressions are rounded up by ``ball.UP``, far above
+  any of this;
+- XLA on CPU compiles under the LLVM attribute ``denormal-fp-math = preserve-sign``, so
+  a float64 subnormal may read as zero, and a radius of zero means "exact" (no
+  underflow term follows). Every positive radius is held at 2^-1022 or more
+  (``ball._up_traced``), and the centres' underflow unit is the smallest normal, not the
+  subnormal spacing (``Model.sub_c``, ``ball_functions._sub``). What a flush can still
+  drop is a term below 2^-1022 inside one expression. Where that makes a radius r (the
+  computed value's) zero, the unrounded result it bounds lies within a few 2^-1022 of a
+  zero centre, and no nonzero sum, product or quotient of numbers of these formats is
+  that small (the least is 2^-298, a product of two float32 subnormals), so the value is
+  exactly zero, as the zero radius says. (The exact value's radius e has no such grid;
+  its dropped terms are among the next.) Elsewhere the dropped terms are below 2^-1000,
+  amplified by the analysis's growth factors and by divisions, 1 / (|y| - r) for a
+  divisor ball y; every bound is raised by 2^-50 of itself plus ``FLUSH`` (2^-800),
+  which covers them wherever those factors stay below 2^200 - every divisor ball bounded
+  away from zero by 2^-200, as the normalized inputs, k and the angles' sines here are;
 - the checks ``recur`` makes of a step (linear in its carry, no constant term) cannot
   stop a traced program: they are returned beside the bound (``recur.CHECKS``), and where
   one fails (the forward differences of the fast-Phong methods add a constant) the
-  program built with ``recur.COMPONENTWISE`` runs instead, as numpy takes its
-  componentwise loop then.
+  program built with ``recur.COMPONENTWISE`` runs instead, every recurrence of the
+  method componentwise, as numpy takes its componentwise loop then;
+- after an exact zero (t = 0 / k at n = 0) the numpy engine marks the radius with a
+  float64 subnormal and so adds the format's smallest normal at the next operations; the
+  compiled engine does not (the value is exactly zero, as above). There, at n = 0 only,
+  it is tighter by a few of the format's smallest normals.
 
-Only formats narrower than float64 are compiled: their centres are float64 (u_c = 2^-53),
-as in numpy. For float64 the numpy analysis carries its centres in long double, which
-XLA has not, so ``bound`` runs it there. Attribution (``by_operation``) and point lights
-stay on the numpy analysis.
+Only formats narrower than float64 are compiled: their centres are float64, as in numpy.
+For float64 the numpy analysis carries its centres in long double, which XLA has not, so
+``bound`` runs it there. Attribution (``by_operation``) and point lights stay on the
+numpy analysis. The program runs on the CPU (``jax.default_device``), whatever other
+devices jax has: the declared library errors are the CPU's. Fast-math XLA flags are
+refused (``check_assumptions``) for either backend, since the analysis is an XLA program.
 
 Tracing and execution run under ``jax.enable_x64`` (a context, never global state).
 """
@@ -95,10 +111,15 @@ def _registered():
     return True
 
 
-@functools.lru_cache(maxsize=64)
 def _program(cfg, model, use_fallback, componentwise=False):
     """``shading.compute`` on traced balls: (na, nb, light, k, eps) -> (bound, checks passed);
     ``componentwise``: every recurrence as its componentwise loop (no checks)."""
+    return _built(cfg, model, use_fallback, componentwise, _recur.NORM)
+
+
+@functools.lru_cache(maxsize=64)
+def _built(cfg, model, use_fallback, componentwise, norm):
+    """``_program``, keyed also on ``recur.NORM`` (read while tracing)."""
     import jax
     import jax.numpy as jnp
 
@@ -107,6 +128,8 @@ def _program(cfg, model, use_fallback, componentwise=False):
     cfg_ = dataclasses.replace(cfg, use_fallback=use_fallback)
 
     def run(na, nb, light, k, eps):
+        if jnp.asarray(1.0, np.float64).dtype != np.float64:
+            raise RuntimeError("the compiled analysis traces under jax.enable_x64 only (float64 balls)")
         args = [_ball.Ball.exact(a, model) for a in (na, nb, light)]
         checks = []
         token, token_c = _recur.CHECKS.set(checks), _recur.COMPONENTWISE.set(componentwise)
@@ -115,7 +138,9 @@ def _program(cfg, model, use_fallback, componentwise=False):
         finally:
             _recur.CHECKS.reset(token)
             _recur.COMPONENTWISE.reset(token_c)
-        b = out.bound()[0] + FLUSH                      # (S, steps+1): diffuse
+        # (S, steps+1): diffuse; FLUSH absolute for the smallest bounds, 2^-50 relative above
+        # (an absolute 2^-800 is lost in the rounding of any bound above 2^-747)
+        b = out.bound()[0] * (1 + 2.0 ** -50) + FLUSH
         ok = jnp.all(jnp.stack([jnp.asarray(c, bool) for c in checks])) if checks else jnp.asarray(True)
         return b, ok
 
@@ -134,26 +159,29 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     cfg, batch, eps, _, fmt = shading._configure(
         method, na, nb, light, k, dtype=dtype, backend=backend, setup=setup, eps=eps,
         fallback=fallback, view=None, shininess=None, normalize=normalize)
-    check_assumptions(backend)
+    check_assumptions("jax")           # the analysis itself is an XLA program, whatever backend
     if not available(fmt):
         return None
     model = dataclasses.replace(_ball.model(fmt, backend), compiled=True)
     a_na, a_nb, a_light, _, kk = shading._arguments(cfg, batch, fmt)
     arrays = [np.asarray(a, np.float64) for a in (a_na, a_nb, a_light)]
-    def run(use_fallback, eps_):
-        out, ok = _program(cfg, model, use_fallback)(*arrays, kk, eps_)
-        if not bool(ok):        # a step failed recur's checks: numpy's componentwise loop
-            out, _ = _program(cfg, model, use_fallback, True)(*arrays, kk, eps_)
-        return np.asarray(out)
 
-    with jax.enable_x64(True):
-        out = run(False, 0.0)
-        if cfg.use_fallback:
-            taken = shading.fallback_taken(method, na, nb, light, k, dtype=dtype, backend=backend,
-                                           setup=setup, eps=eps, fallback=fallback, normalize=normalize)
-            taken = np.asarray(taken).reshape(batch.size)
-            if taken.any():
-                out = np.where(taken[:, None], run(True, np.inf), out)
+    def run(use_fallback, eps_):
+        # on the CPU (the libm errors and XLA's arithmetic are the CPU's), float64 balls
+        with jax.enable_x64(True), jax.default_device(jax.devices("cpu")[0]):
+            out, ok = _program(cfg, model, use_fallback)(*arrays, kk, eps_)
+            if not bool(ok):    # a step failed recur's checks: numpy's componentwise loop
+                out, _ = _program(cfg, model, use_fallback, True)(*arrays, kk, eps_)
+            return np.asarray(out)
+
+    out = run(False, 0.0)
+    if cfg.use_fallback:
+        # the branch the method took, from its own program (outside the analysis's x64 scope)
+        taken = shading.fallback_taken(method, na, nb, light, k, dtype=dtype, backend=backend,
+                                       setup=setup, eps=eps, fallback=fallback, normalize=normalize)
+        taken = np.asarray(taken).reshape(batch.size)
+        if taken.any():
+            out = np.where(taken[:, None], run(True, np.inf), out)
     if np.ndim(batch.k):
         out = np.where(np.arange(batch.steps + 1) <= batch.k[:, None], out, 0.0)
     return out.reshape(batch.shape + (batch.steps + 1,))

@@ -57,7 +57,9 @@ class Model:
 
     @functools.cached_property
     def sub_c(self):
-        return np.finfo(self.centre).smallest_subnormal
+        """(numpy; the compiled analysis, where XLA may flush float64 subnormals to zero,
+        takes float64's smallest normal instead)"""
+        return np.finfo(self.centre).smallest_subnormal if not self.compiled else 2.0 ** -1022
 
     def libm(self, function: str) -> tuple[float, float]:
         """(declared ulps, absolute floor) of a library function, as measured (accuracy.libm)."""
