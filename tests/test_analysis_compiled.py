@@ -60,13 +60,20 @@ def _check(method, dtype, backend, k=12, seed=2900, **kw):
 
 @pytest.mark.parametrize("method, dtype, backend", [
     ("gouraud", "float16", "jax"), ("phong", "bfloat16", "numpy"), ("slerp", "float32", "jax"),
-    ("demoivre", "float32", "jax"), ("chebyshev", "bfloat16", "numpy"), ("angular", "float16", "jax")])
-def test_the_compiled_engine_gives_the_numpy_bound(method, dtype, backend):
+    ("demoivre", "float32", "jax"), ("angular", "float16", "jax"),
+    pytest.param("chebyshev", "bfloat16", "numpy", marks=pytest.mark.slow)])
+def test_the_compiled_engine_gives_the_numpy_bound(method, dtype, backend, monkeypatch):
+    built = []
+    program = compiled._program
+    monkeypatch.setattr(compiled, "_program", lambda *a: built.append(a[2:]) or program(*a))
     _check(method, dtype, backend)
+    assert built == [(False,)]          # linear recurrences: the norm's program only
 
 
-@pytest.mark.parametrize("method, dtype, setup", [("slerp", "float32", "atan2"), ("demoivre", "float16", "halving:3"),
-                                                  ("slerp", "bfloat16", "maclaurin:4")])
+@pytest.mark.parametrize("method, dtype, setup", [
+    ("slerp", "float32", "atan2"), ("slerp", "bfloat16", "halving:3"),
+    pytest.param("demoivre", "float16", "halving:3", marks=pytest.mark.slow),
+    pytest.param("slerp", "bfloat16", "maclaurin:4", marks=pytest.mark.slow)])
 def test_the_compiled_engine_runs_every_setup(method, dtype, setup):
     _check(method, dtype, "jax", setup=setup)
 
@@ -79,9 +86,7 @@ def test_a_step_with_a_constant_runs_the_componentwise_program(monkeypatch):
     monkeypatch.setattr(compiled, "_program", lambda *a: built.append(a[2:]) or program(*a))
     _check("quadratic", "float32", "numpy")
     assert built == [(False,), (False, True)]
-    built.clear()
-    _check("demoivre", "bfloat16", "numpy", k=5)        # linear: the norm's program only
-    assert built == [(False,)]
+
 
 
 @pytest.mark.slow

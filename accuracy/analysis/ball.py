@@ -39,7 +39,8 @@ u_c = 2^-64) where the platform has one wider than float64, float64 (u_c = 2^-53
 Monotone functions (sqrt, acos) map the interval's end points; sin and cos use
 |f(x + t) - f(x)| <= |f'(x)| |t| + t^2 / 2. Comparisons of balls give a ``Cond``, which
 may be undecided; ``where`` on an undecided condition takes the hull of both branches.
-This module holds the ``Ball`` type with its arithmetic; the model's constants per format and
+This module holds the ``Ball`` type with its arithmetic (its comparisons' outcome, ``Cond``, is
+``accuracy.analysis.conditions``); the model's constants per format and
 backend are ``accuracy.analysis.rounding``; the library
 functions and array operations on balls are ``accuracy.analysis.ball_functions``
 (importable from here too).
@@ -54,6 +55,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .conditions import Cond
 from .rounding import Model, model, xp_of  # noqa: F401  (the rounding model; reached as ball.model too)
 
 U64 = 2.0 ** -53
@@ -132,43 +134,6 @@ def _acc(a, b):
         a += b
         return a
     return a + b
-
-
-class Cond:
-    """The outcome of comparing balls: where it may be true, where it may be false."""
-
-    def __init__(self, maybe_true, maybe_false):
-        xp = xp_of(maybe_true, maybe_false)
-        self.maybe_true = xp.asarray(maybe_true, bool)
-        self.maybe_false = xp.asarray(maybe_false, bool)
-
-    @property
-    def shape(self):
-        return self.maybe_true.shape
-
-    def __getitem__(self, idx):
-        return Cond(self.maybe_true[idx], self.maybe_false[idx])
-
-    def __and__(self, other):
-        o = _cond(other)
-        return Cond(self.maybe_true & o.maybe_true, self.maybe_false | o.maybe_false)
-
-    def __or__(self, other):
-        o = _cond(other)
-        return Cond(self.maybe_true | o.maybe_true, self.maybe_false & o.maybe_false)
-
-    def __invert__(self):
-        return Cond(self.maybe_false, self.maybe_true)
-
-    def __bool__(self):
-        raise TypeError("a Cond has no single truth value; use Ball.where")
-
-
-def _cond(c):
-    if isinstance(c, Cond):
-        return c
-    c = xp_of(c).asarray(c, bool)
-    return Cond(c, ~c)
 
 
 class Ball:

@@ -21,7 +21,8 @@ import numpy as np
 
 SQRT3 = math.sqrt(3.0)
 
-from .ball import UP, Ball, Cond, _cond, _up, binade
+from .ball import UP, Ball, Cond, _up, binade
+from .conditions import _cond
 from .rounding import xp_of
 
 def _sub(model):
