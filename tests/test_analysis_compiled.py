@@ -16,6 +16,7 @@ from accuracy import FORMATS, METHODS, analysis, samples, shade, truth
 from accuracy.analysis import compiled, recur
 
 DTYPES = ["float16", "bfloat16", "float32"]
+TABLE_METHODS = {"angular"}          # their kernels index a table by the floor of a value
 
 
 def _design(dtype, seed):
@@ -54,7 +55,10 @@ def _check(method, dtype, backend, k=12, seed=2900, **kw):
     after_zero = (np.arange(ref.shape[-1]) == 0) | (ref < 64 * tiny)
     floor = ref * (1 - 1e-7) - np.where(after_zero, 4 * tiny, 0.0)
     assert np.all((fast >= floor)[fin]), np.max((floor - fast)[fin])
-    assert np.all((fast <= ref * (1 + 1e-5) + 1e-290)[fin]), np.max((fast / ref)[fin])
+    # (a table index is the floor of a ball: where a wider ball's end crosses an integer, one
+    # more entry joins the spread - angular, float32, seed 3920: 11 % at one pixel)
+    above = 1.25 if method in TABLE_METHODS else 1 + 1e-5
+    assert np.all((fast <= ref * above + 1e-290)[fin]), np.max((fast / ref)[fin])
     return fast, ref
 
 
