@@ -134,13 +134,19 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
             out, _ = shading.compute(cfg_, *args, None, kk, eps_, None, bk=bk, ops=ops)
         return out.bound()[0]                      # (S, steps+1): diffuse
 
+    return _assembled(run, cfg, batch, method, na, nb, light, k, dtype=dtype, backend=backend,
+                      setup=setup, eps=eps, fallback=fallback, normalize=normalize)
+
+
+def _assembled(run, cfg, batch, method, na, nb, light, k, **options):
+    """The bound from ``run(use_fallback, eps)`` (S, steps+1): the fallback's bound (eps = inf:
+    every scanline falls back) where the method took it, on its own backend, zero past each
+    scanline's own k, in the batch's shape. Both engines end here."""
     out = run(False, 0.0)
     if cfg.use_fallback:
-        taken = shading.fallback_taken(method, na, nb, light, k, dtype=dtype, backend=backend,
-                                       setup=setup, eps=eps, fallback=fallback, normalize=normalize)
+        taken = shading.fallback_taken(method, na, nb, light, k, **options)
         taken = np.asarray(taken).reshape(batch.size)
         if taken.any():
-            # the fallback's bound (eps = inf: every scanline falls back), where it was taken
             out = np.where(taken[:, None], run(True, np.inf), out)
     if np.ndim(batch.k):
         out = np.where(np.arange(batch.steps + 1) <= batch.k[:, None], out, 0.0)

@@ -154,7 +154,7 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     analysis is the one to run)."""
     import jax
 
-    from . import check_assumptions
+    from . import _assembled, check_assumptions
 
     cfg, batch, eps, _, fmt = shading._configure(
         method, na, nb, light, k, dtype=dtype, backend=backend, setup=setup, eps=eps,
@@ -174,17 +174,9 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
                 out, _ = _program(cfg, model, use_fallback, True)(*arrays, kk, eps_)
             return np.asarray(out)
 
-    out = run(False, 0.0)
-    if cfg.use_fallback:
-        # the branch the method took, from its own program (outside the analysis's x64 scope)
-        taken = shading.fallback_taken(method, na, nb, light, k, dtype=dtype, backend=backend,
-                                       setup=setup, eps=eps, fallback=fallback, normalize=normalize)
-        taken = np.asarray(taken).reshape(batch.size)
-        if taken.any():
-            out = np.where(taken[:, None], run(True, np.inf), out)
-    if np.ndim(batch.k):
-        out = np.where(np.arange(batch.steps + 1) <= batch.k[:, None], out, 0.0)
-    return out.reshape(batch.shape + (batch.steps + 1,))
+    # the branch the method took comes from its own program (outside the analysis's x64 scope)
+    return _assembled(run, cfg, batch, method, na, nb, light, k, dtype=dtype, backend=backend,
+                      setup=setup, eps=eps, fallback=fallback, normalize=normalize)
 
 
 __all__ = ["bound", "available", "FLUSH"]
