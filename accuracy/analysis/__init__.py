@@ -88,7 +88,7 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     ``engine``: "numpy" runs the balls in numpy (the reference: a Python loop a recurrence
     step); "jit" traces the same code into one compiled XLA program
     (``accuracy.analysis.compiled``: compiled once per method, format, shape and k, then
-    3 to 11 times faster: ``accuracy bench --only analysis``), for float16, bfloat16 and float32 with a directional light. Where
+    2 to 13 times faster: ``accuracy bench --only analysis``), for float16, bfloat16 and float32 with a directional light. Where
     it does not apply (float64, a point light, ``by_operation``) "jit" gives the numpy
     engine's bound.
     """
