@@ -80,8 +80,9 @@ def test_bench_quick_json_writes_well_formed_records(tmp_path, capsys):
     rc = cli.main(["bench", "--quick", "--json", str(path), "--markdown", str(md),
                    "--methods", "demoivre,phong,chebyshev", "--dtypes", "float32",
                    "--scanlines", "64", "--k", "32", "--repeats", "2", "--no-spans",
-                   # every section but the point light's (tests/test_bench_point_light.py runs it)
-                   "--only", "methods,scaling,truth,memory,door,analysis"])
+                   # every section but the point light's and the analysis's, which their own
+                   # tests run (tests/test_bench_point_light.py; below, with both engines)
+                   "--only", "methods,scaling,truth,memory,door"])
     assert rc == 0
     result = json.loads(path.read_text())
     assert "point_light" not in result and "short_spans" not in result
