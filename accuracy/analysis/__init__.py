@@ -57,6 +57,10 @@ ASSUMPTIONS = (
     "platform's is wider: ball.Model.centre) are evaluated in round to nearest, their library "
     "functions within 4 of their ulps (glibc's double and long double sqrt, acos, atan2, sin, cos "
     "are within 1 or 2)",
+    "engine='jit' only (accuracy.analysis.compiled): the centres' float64 operations are XLA's on "
+    "the CPU, its library functions each within 4 float64 ulps (measured: acos 1.31-1.52, the others "
+    "0.51) and a division rewritten at most as a product with a reciprocal; float64 subnormals "
+    "kept or flushed; every divisor's ball bounded away from zero by 2^-200",
 )
 
 
