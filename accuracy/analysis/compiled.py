@@ -79,8 +79,9 @@ def available(fmt) -> bool:
     return fmt.precision < 53
 
 
+@functools.lru_cache(maxsize=1)
 def _register():
-    """Balls, unit balls and conditions as jax pytrees (a scan's carry may hold them)."""
+    """Balls, unit balls and conditions as jax pytrees (a scan's carry may hold them); once."""
     from jax import tree_util
 
     B = _ball
@@ -105,12 +106,6 @@ def _cond(t, f):
     return c
 
 
-@functools.lru_cache(maxsize=1)
-def _registered():
-    _register()
-    return True
-
-
 def _program(cfg, model, use_fallback, componentwise=False):
     """``shading.compute`` on traced balls: (na, nb, light, k, eps) -> (bound, checks passed);
     ``componentwise``: every recurrence as its componentwise loop (no checks)."""
@@ -123,7 +118,7 @@ def _built(cfg, model, use_fallback, componentwise, norm):
     import jax
     import jax.numpy as jnp
 
-    _registered()
+    _register()
     ops, bk = BallOps(model), ball_backend(model)
     cfg_ = dataclasses.replace(cfg, use_fallback=use_fallback)
 
