@@ -58,8 +58,9 @@ ASSUMPTIONS = (
     "functions within 4 of their ulps (glibc's double and long double sqrt, acos, atan2, sin, cos "
     "are within 1 or 2)",
     "engine='jit' only (accuracy.analysis.compiled): the centres' float64 operations are XLA's on "
-    "the CPU, its library functions each within 4 float64 ulps (measured: acos 1.31-1.52, the others "
-    "0.51) and a division rewritten at most as a product with a reciprocal; float64 subnormals "
+    "the CPU, its library functions each within 4 float64 ulps on normal arguments (jax's float64 "
+    "records in accuracy/data/libm_errors.json: acos 1.384, the others 0.561 or less) and a division "
+    "rewritten at most as a product with a reciprocal; float64 subnormals "
     "kept or flushed; every divisor's ball bounded away from zero by 2^-200",
 )
 
@@ -91,7 +92,8 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
 
     ``engine``: "numpy" runs the balls in numpy (the reference: a Python loop a recurrence
     step); "jit" traces the same code into one compiled XLA program
-    (``accuracy.analysis.compiled``: compiled once per method, format, shape and k, then
+    (``accuracy.analysis.compiled``: compiled once per method, format, backend, setup, shape
+    and largest k - a first call pays seconds, where numpy's engine is the faster - then
     2 to 13 times faster: ``accuracy bench --only analysis``), for float16, bfloat16 and float32 with a directional light. Where
     it does not apply (float64, a point light, ``by_operation``) "jit" gives the numpy
     engine's bound.

@@ -6,17 +6,18 @@ Here the same code (``shading.compute`` on ``BallOps``, every function of
 ``accuracy.analysis.ball``) is traced with jax arrays in the balls' places: each ball
 operation becomes a few elementwise XLA operations that fuse, and ``recur``'s step loop
 becomes one ``lax.scan`` (``accuracy.analysis.recur``). The program is compiled once per
-method, format, backend, setup, shape and largest k (a per-scanline k and eps are its
-arguments) and cached.
+method, format, backend, setup, fallback, shape, largest k and ``recur.NORM`` (a
+per-scanline k and eps are its arguments) and cached.
 
 Same analysis, same model (``accuracy.analysis.ball``), with these differences, each on
 the side of the bound:
 
 - the tests a numpy ball makes of a whole array before adding a term (``low.any()``:
   could a value underflow?) are elementwise here, so the terms are the same;
-- the centres' operations are XLA's: its float64 library functions (measured on 10^4
-  arguments each against mpmath: acos within 1.31 float64 ulps, sqrt, sin, cos and atan2
-  within 0.51; another review measured acos at 1.52), its fused multiply-adds (one
+- the centres' operations are XLA's: its float64 library functions (jax's float64
+  records in ``accuracy/data/libm_errors.json``, normal arguments: acos 1.384 ulps, cos
+  0.561, sin 0.513, atan2 0.510, sqrt 0.5; subnormal arguments read as zero, which for
+  sqrt's lower end point only widens the ball), its fused multiply-adds (one
   rounding fewer), and its rewrites of float64 expressions: a division by a constant as a
   product with the reciprocal (two roundings where the model has one), (a / b) / c as
   a / (b c) (as many). A centre's division is taken with twice float64's unit roundoff,
