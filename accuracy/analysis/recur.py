@@ -100,10 +100,7 @@ def componentwise(step, init, length):
         if n == 0 and length > 1 and _traced((carry, y)):
             import jax
 
-            def body(c, _):
-                c2, y2 = step(c)
-                return c2, y2
-            _, ys = jax.lax.scan(body, carry, None, length=length - 1)
+            _, ys = jax.lax.scan(lambda c, _: step(c), carry, None, length=length - 1)
             from .ball_functions import concatenate
 
             first = y.reshape(1, *y.shape)
@@ -113,8 +110,6 @@ def componentwise(step, init, length):
 
 def _traced(tree):
     """Whether a carry holds jax arrays (balls traced into the compiled analysis)."""
-    from .rounding import xp_of
-
     leaves = []
 
     def walk(t):
@@ -178,8 +173,8 @@ def recur(step, init, length):
             return componentwise(step, init, length)
         if not all(isinstance(v, Ball) for v in p1 + p2 + h):
             return componentwise(step, init, length)
-        traced = _traced((init, p1, p2, h))
         xp = xp_of(*(a for v in (x1, x2) + p1 + p2 + h for a in (v.m, v.r, v.e)))
+        traced = xp is not np
         if traced and CHECKS.get() is None:
             return componentwise(step, init, length)     # nowhere to report the checks
         P = np.broadcast_shapes(P0, p1[0].shape, p1[1].shape, p2[0].shape, p2[1].shape)
