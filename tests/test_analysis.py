@@ -127,3 +127,15 @@ def test_bounds_study_counts_no_case_over_the_bound(tmp_path):
     assert set(s.method) == {"demoivre", "gouraud"} and (s.cases > 0).all()
     assert (s.over == 0).all()
     assert (s.median_tightness >= 1).all()     # a bound is never below what happens
+
+
+def test_atan2_across_its_branch_cut_spans_the_whole_range():
+    # y's ball holds 0 and x < 0: atan2 may be near pi or near -pi (numpy: atan2(+-1e-7, -1))
+    mdl = B.model(FORMATS["float32"], "numpy")
+    x = B.Ball.exact(np.array([-1.0, -1.0, -1.0, 1.0]), mdl)
+    y = B.Ball(np.array([1e-7, 0.0, 1e-3, 1e-7]), np.array([2e-7, 0.0, 2e-7, 2e-7]), np.zeros(4), mdl)
+    a = B.atan2(y, x)
+    lo = np.arctan2(y.m - y.r, x.m)
+    assert abs(lo[0] - a.m[0]) > 6 and a.r[0] >= abs(lo[0] - a.m[0])        # -pi against +pi
+    assert a.r[1] >= 2 * np.pi                                              # a signed zero picks the side
+    assert a.r[2] < 1e-5 and a.r[3] < 1e-5           # off the cut: the slope bound and the declared ulps

@@ -165,3 +165,35 @@ def test_a_traced_step_that_is_not_linear_is_reported():
     assert ok and m.shape == (4, 2)
     square = lambda c: ((c[0] * c[0], c[1]), c[0])                                   # noqa: E731
     assert not checks_of(square)[0]
+
+
+def test_xla_float64_functions_are_checked_on_this_cpu():
+    # the centres' margin assumes XLA's float64 functions within LIBM_ULPS; measured here
+    # against mpmath (jax's records elsewhere: acos 1.384, the others 0.561 or less)
+    errs = compiled.xla_libm_errors()
+    assert set(errs) == {"acos", "atan2", "cos", "sin", "sqrt"}
+    assert all(0 < v <= compiled.LIBM_ULPS for v in errs.values()), errs
+    assert errs["sqrt"] <= 0.5 + 1e-9           # IEEE: correctly rounded
+
+
+def _numpy_given(monkeypatch, what, **patch):
+    na, nb, light = _design("float32", 2990)
+    ref = analysis.bound("demoivre", na, nb, light, 6, dtype="float32", backend="jax")
+    for name, value in patch.items():
+        monkeypatch.setattr(compiled, name, value)
+    compiled._built.cache_clear()
+    try:
+        with pytest.warns(RuntimeWarning, match=what):
+            got = analysis.bound("demoivre", na, nb, light, 6, dtype="float32", backend="jax", engine="jit")
+    finally:
+        compiled._built.cache_clear()
+    assert np.array_equal(got, ref)
+
+
+def test_a_library_off_its_assumed_ulps_sends_the_call_to_numpy(monkeypatch):
+    _numpy_given(monkeypatch, "acos errs by 9 ulps", xla_libm_errors=lambda: {"acos": 9.0, "sqrt": 0.5})
+
+
+def test_a_divisor_near_zero_sends_the_call_to_numpy(monkeypatch):
+    # every divisor gap of a real design is far above 2^-200: a threshold of 2 catches them all
+    _numpy_given(monkeypatch, "divisor", TINY_DIVISOR=2.0)

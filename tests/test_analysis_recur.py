@@ -10,6 +10,8 @@ are not linear in their carry fall back to the componentwise loop.
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from accuracy import FORMATS, analysis, samples, shade, truth
 from accuracy.analysis import ball as B
@@ -162,3 +164,48 @@ def test_elementwise_coupling_falls_back():
     got = recur.recur(mixing, init, 4)
     want = recur.componentwise(mixing, init, 4)
     assert all(np.array_equal(g.r, w.r) for g, w in zip(got, want))
+
+
+def test_a_rounding_the_deviation_carries_across_a_power_of_two_is_counted():
+    # 0.999 +- 0.002 times 0.9999 may land above 1, where float32 rounds at binade 1 (half
+    # an ulp 2^-24), not 1/2: the norm path must bound what the componentwise ball step
+    # (whose rounding sees the whole ball) bounds, and it did not while it took the step's
+    # rounding at the centre alone (1.99986e-3 against 1.99992e-3)
+    mdl = B.model(FORMATS["float32"], "numpy")
+    a, b = (B.Ball.exact(np.float64(np.float32(v)), mdl) for v in (0.9999, 0.01))
+
+    def step(c):
+        x, y = c
+        xn = a * x - b * y
+        return (xn, b * x + a * y), xn
+    for r in (0.0, 1e-6, 2e-3):
+        init = (B.Ball(np.array([0.999]), np.array([r]), np.array([r / 4]), mdl), B.Ball.exact(np.array([0.0]), mdl))
+        first = recur.recur(step, init, 1)[0]
+        ball = recur.componentwise(step, init, 1)[0]
+        assert float(first.r[0]) >= float(ball.r[0]) and float(first.e[0]) >= float(ball.e[0]), r
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.tuples(*[st.floats(-1.2, 1.2)] * 4), st.tuples(st.floats(-2, 2), st.floats(-2, 2)),
+       st.floats(0, 0.05), st.sampled_from([-1.0, -0.5, 0.5, 1.0]))
+def test_any_carry_in_the_initial_ball_stays_inside(J, x0, rel, t):
+    """Numpy's float32 run of a linear step from a point of the initial balls (a computed
+    carry the setup may hand over) stays within the bound at every step: the deviation moves
+    every operation's value, and with it the binade it is rounded at."""
+    mdl = B.model(FORMATS["float32"], "numpy")
+    c32 = [np.float32(v) for v in J]
+    consts = [B.Ball.exact(np.float64(v), mdl) for v in c32]
+    m0 = [np.float64(np.float32(v)) for v in x0]
+    r0 = [rel * abs(v) for v in m0]
+    start = [np.float32(m + t * r) for m, r in zip(m0, r0)]
+    if any(abs(np.float64(s) - m) > r for s, m, r in zip(start, m0, r0)):
+        return                                   # the rounded start left the ball: no case
+    init = tuple(B.Ball(np.array([m]), np.array([r]), np.array([0.0]), mdl) for m, r in zip(m0, r0))
+    outs = recur.recur(_lin_step(*consts), init, 24)
+    x, y = start
+    for n, ball in enumerate(outs):
+        v = x - y
+        x, y = c32[0] * x + c32[1] * y, c32[2] * x + c32[3] * y
+        if not np.isfinite(float(ball.r[0])):
+            break
+        assert abs(float(v) - float(ball.m[0])) <= float(ball.r[0]), n

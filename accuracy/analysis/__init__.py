@@ -61,7 +61,9 @@ ASSUMPTIONS = (
     "the CPU, its library functions each within 4 float64 ulps on normal arguments (jax's float64 "
     "records in accuracy/data/libm_errors.json: acos 1.384, the others 0.561 or less) and a division "
     "rewritten at most as a product with a reciprocal; float64 subnormals "
-    "kept or flushed; every divisor's ball bounded away from zero by 2^-200",
+    "kept or flushed; every divisor's ball bounded away from zero by 2^-200. Both are checked at "
+    "run time (compiled.xla_libm_errors against mpmath once a process; the divisor gaps returned "
+    "by the program): where either fails, a RuntimeWarning, and the numpy engine gives the bound",
 )
 
 

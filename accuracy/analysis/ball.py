@@ -53,6 +53,8 @@ higher-order terms and library errors are inside the bound.
 
 from __future__ import annotations
 
+import contextvars
+
 import numpy as np
 
 from .conditions import Cond
@@ -94,6 +96,18 @@ def _up_own(x, scaled=False):
     if np.isnan(x.sum()):
         x[np.isnan(x)] = np.inf
     return x
+
+
+# the compiled analysis's divisor gaps (``accuracy.analysis.compiled``: it sets a list while
+# tracing, and its program returns whether each gap is 0 or more than 2^-200)
+DIVISORS = contextvars.ContextVar("accuracy_analysis_divisors", default=None)
+
+
+def _report_divisor(xp, gap):
+    """A traced division's divisor gap |m| - r, for the compiled analysis's check."""
+    gaps = DIVISORS.get() if xp is not np else None
+    if gaps is not None:
+        gaps.append(gap)
 
 
 def binade(x):
@@ -204,14 +218,17 @@ class Ball:
         return self
 
     # -- arithmetic ----------------------------------------------------------------
-    def _round(self, m, r, e, rounded=True, kind="op"):
+    def _round(self, m, r, e, rounded=True, kind="op", slack=None):
         """Add one operation's rounding to the result's radii (see the module docstring);
         ``rounded=False``: an exact operation (a power-of-two scaling), barring underflow.
-        ``kind`` names the operation for the attribution (``accuracy.analysis.attribution``)."""
+        ``kind`` names the operation for the attribution (``accuracy.analysis.attribution``).
+        ``slack``: a further deviation of the value that r does not hold (carried beside it,
+        ``accuracy.analysis.split``): the rounding and the underflow test see it, r does not
+        take it in."""
         u, tiny = (self.model.u if rounded else 0.0), self.model.tiny
-        xp = xp_of(m, r, e)
+        xp = xp_of(m, r, e, 0.0 if slack is None else slack)
         if xp is not np:
-            return self._round_traced(xp, m, r, e, rounded, kind)
+            return self._round_traced(xp, m, r, e, rounded, kind, slack)
         m = np.asarray(m, self.model.centre)
         r, e = np.asarray(r, np.float64), np.asarray(e, np.float64)
         am = np.abs(m)
@@ -225,17 +242,18 @@ class Ball:
         # where |m| - r < tiny (taken wider, never narrower); an exact zero stays exact. The
         # tests run on the centre in its own type: a long double centre below float64's
         # range is not zero (its float64 cast would be)
-        low = am <= (r + tiny) * UP
+        rs = r if slack is None else r + slack
+        low = am <= (rs + tiny) * UP
         amc = am
         am = am.astype(np.float64, copy=False)      # rounded to nearest: within the UP margin
         amu = am * uc
         rn = r + amu
         if u:
             # (1 + u_c) rounds to 1 in float64: UP's margin covers the centre's rounding
-            rn = _acc(rn, u * binade((am + r) * UP))
+            rn = _acc(rn, u * binade((am + rs) * UP))
         en = _acc(amu, e) if rounded else e + 0.0
         if low.any():
-            nonzero = (amc > 0) | (r > 0)
+            nonzero = (amc > 0) | (rs > 0)
             rn = _acc(rn, np.where(low & nonzero, tiny, 0.0))
         # the centre's subnormal spacing where it underflows (a power-of-two scaling is
         # exact above that)
@@ -245,7 +263,7 @@ class Ball:
             rn, en = _acc(rn, c), _acc(en, c)
         return Ball._of(m, _up_own(rn), _up_own(en), self.model)
 
-    def _round_traced(self, xp, m, r, e, rounded, kind):
+    def _round_traced(self, xp, m, r, e, rounded, kind, slack=None):
         """``_round`` on jax arrays (the compiled analysis): the same terms, each where it
         applies instead of behind a test of the whole array; float64 centres only."""
         u, tiny = (self.model.u if rounded else 0.0), self.model.tiny
@@ -259,11 +277,12 @@ class Ball:
         uc = (self.model.uc * (2 if kind == "div" else 1)) if rounded else 0.0
         amu = am * uc
         rn = r + amu
+        rs = r if slack is None else r + slack
         if u:
-            rn = rn + u * binade((am + r) * UP)
+            rn = rn + u * binade((am + rs) * UP)
         en = amu + e if rounded else e
-        low = am <= (r + tiny) * UP
-        rn = rn + xp.where(low & ((am > 0) | (r > 0)), tiny, 0.0)
+        low = am <= (rs + tiny) * UP
+        rn = rn + xp.where(low & ((am > 0) | (rs > 0)), tiny, 0.0)
         # the centre's underflow: its subnormal spacing in numpy; here its smallest normal,
         # which a flush to zero cannot erase (``_up_traced``)
         c = xp.where(am < self.model.tiny_c, self.model.sub_c, 0.0)
@@ -304,6 +323,7 @@ class Ball:
         ay = xp.abs(o.m)
         with np.errstate(divide="ignore", invalid="ignore"):
             gap = ay - o.r
+            _report_divisor(xp, gap)
             # a divisor whose ball holds 0: no bound (r = inf), and a finite centre for what
             # follows (``clamp_magnitude`` may still bound the quotient by what it means)
             m = xp.where(ay > 0, self.m / xp.where(ay > 0, o.m, 1.0), 0.0)

@@ -21,7 +21,7 @@ import numpy as np
 
 SQRT3 = math.sqrt(3.0)
 
-from .ball import UP, Ball, Cond, _up, binade
+from .ball import UP, Ball, Cond, _report_divisor, _up, binade
 from .conditions import _cond
 from .rounding import xp_of
 
@@ -93,15 +93,19 @@ def sin(x: Ball) -> Ball:
 
 
 def atan2(y: Ball, x: Ball) -> Ball:
-    """|atan2(y', x') - atan2(y, x)| <= |(dy, dx)| / (distance of the box from 0)."""
+    """|atan2(y', x') - atan2(y, x)| <= |(dy, dx)| / (distance of the box from 0), off the
+    branch cut: where y's ball holds 0 (an exact 0 too: a signed zero picks the side) and
+    x's reaches below 0, the value may be near pi or near -pi, and the ball is the whole
+    range, 2 pi about the centre."""
     xp = xp_of(y.m, x.m, y.r, x.r, y.e, x.e)
     m = xp.arctan2(y.m, x.m)
     rho = xp.hypot(y.m, x.m)
 
     def spread(wy, wx):
         w = xp.hypot(wy, wx)
+        cut = (xp.abs(y.m) <= wy) & (x.m - wx < 0)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return xp.where(rho > w, w / xp.maximum(rho - w, 1e-300), 2 * math.pi)
+            return xp.where((rho > w) & ~cut, w / xp.maximum(rho - w, 1e-300), 2 * math.pi)
 
     return _libm_round(y, m, spread(y.r, x.r), spread(y.e, x.e), "atan2")
 
@@ -203,6 +207,7 @@ def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
             return xp.where(rho > 0, 2 * big / (rho + lo), xp.inf), lo
 
         d_r, lo_r = dw(big_r)
+        _report_divisor(xp, lo_r)                              # divided by below, squared
         sq = 2 * u * ulps
         t_rel = xp.where(lo_r > 0, 6 * tiny / lo_r ** 2, xp.inf)
         f_rel = xp.where(lo_r > 0, floor / lo_r, xp.inf)
@@ -280,6 +285,11 @@ def stack(balls, axis=0):
     balls = [b if isinstance(b, Ball) else Ball.exact(b, model) for b in balls]
     xp = xp_of(*(a for b in balls for a in (b.m, b.r, b.e)))
     shape = np.broadcast_shapes(*(b.shape for b in balls))
+    from .split import Split
+
+    if all(isinstance(b, Split) for b in balls):     # a recurrence step's values, kept split
+        parts = [[xp.broadcast_to(getattr(b, k), shape) for b in balls] for k in ("m", "rl", "el", "sr", "se")]
+        return Split(*(xp.stack(p, axis=axis) for p in parts), model)
     parts = [[xp.broadcast_to(getattr(b, k), shape) for b in balls] for k in ("m", "r", "e")]
     return Ball(*(xp.stack(p, axis=axis) for p in parts), model)
 

@@ -39,7 +39,11 @@ the side of the bound:
   amplified by the analysis's growth factors and by divisions, 1 / (|y| - r) for a
   divisor ball y; every bound is raised by 2^-50 of itself plus ``FLUSH`` (2^-800),
   which covers them wherever those factors stay below 2^200 - every divisor ball bounded
-  away from zero by 2^-200, as the normalized inputs, k and the angles' sines here are;
+  away from zero by 2^-200, as the normalized inputs, k and the angles' sines here are.
+  Both are checked at run time: XLA's float64 functions against mpmath on fixed arguments
+  once a process (``xla_libm_errors``, within ``LIBM_ULPS``), and every divisor's gap
+  returned by the program (``ball.DIVISORS``); where either fails, a warning, and the
+  numpy engine gives the bound;
 - the checks ``recur`` makes of a step (linear in its carry, no constant term) cannot
   stop a traced program: they are returned beside the bound (``recur.CHECKS``), and where
   one fails (the forward differences of the fast-Phong methods add a constant) the
@@ -64,6 +68,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import warnings
 
 import numpy as np
 
@@ -73,6 +78,59 @@ from . import recur as _recur
 from .arith import BallOps, backend as ball_backend
 
 FLUSH = 2.0 ** -800
+LIBM_ULPS = 4.0          # what the centres' margin assumes of XLA's float64 functions (module docstring)
+TINY_DIVISOR = 2.0 ** -200   # every divisor ball's gap from zero, where finite (``FLUSH``)
+
+
+
+class _NotAssumed(Exception):
+    """A divisor ball within TINY_DIVISOR of zero: the compiled engine's bound is not one."""
+
+
+def _sample_arguments():
+    """The arguments XLA's float64 functions are checked on: fixed (seeded), 1024 or so each -
+    uniform over the domain, dense near the end points and near 0, large for sin and cos."""
+    rng = np.random.default_rng(20261224)
+    near1 = 1.0 - 2.0 ** -rng.uniform(1, 52, 256)
+    unit = np.concatenate([rng.uniform(-1, 1, 512), near1, -near1, [-1.0, 1.0, 0.5, -0.5]])
+    trig = np.concatenate([rng.uniform(-4, 4, 512), rng.uniform(-2.0 ** 20, 2.0 ** 20, 256),
+                           2.0 ** -rng.uniform(1, 60, 256)])
+    pos = np.concatenate([rng.uniform(0, 4, 512), 2.0 ** rng.uniform(-1000, 1000, 512)])
+    y, x = rng.normal(size=(2, 1024)) * 2.0 ** rng.uniform(-30, 30, (2, 1024))
+    return {"acos": (unit,), "cos": (trig,), "sin": (trig,), "sqrt": (pos,), "atan2": (y, x)}
+
+
+@functools.lru_cache(maxsize=1)
+def xla_libm_errors() -> dict:
+    """XLA's float64 acos, atan2, cos, sin and sqrt on this CPU: the largest error in float64
+    ulps of the exact value (mpmath, 80 bits, a private context) over ``_sample_arguments``.
+    Measured once a process, the first time the compiled analysis runs: the centres'
+    margin assumes LIBM_ULPS, and the records in ``accuracy/data/libm_errors.json`` come
+    from another machine's jaxlib."""
+    import jax
+    import jax.numpy as jnp
+    import mpmath
+
+    ctx = mpmath.mp.clone()
+    ctx.prec = 80
+    fns = {"acos": (jnp.arccos, ctx.acos), "cos": (jnp.cos, ctx.cos), "sin": (jnp.sin, ctx.sin),
+           "sqrt": (jnp.sqrt, ctx.sqrt), "atan2": (jnp.arctan2, ctx.atan2)}
+    out = {}
+    with jax.enable_x64(True), jax.default_device(jax.devices("cpu")[0]):
+        for name, args in _sample_arguments().items():
+            xla, exact = fns[name]
+            got = np.asarray(jax.jit(xla)(*(jnp.asarray(a, np.float64) for a in args)), np.float64)
+            worst = 0.0
+            for i in range(got.size):
+                want = exact(*(ctx.mpf(float(a[i])) for a in args))
+                if want == 0:
+                    err = 0.0 if got[i] == 0 else np.inf
+                else:
+                    ulp = ctx.ldexp(1, int(ctx.floor(ctx.log(abs(want), 2))) - 52)
+                    err = float(abs(ctx.mpf(float(got[i])) - want) / ulp)
+                worst = max(worst, err)
+            out[name] = worst
+    return out
 
 
 def available(fmt) -> bool:
@@ -127,18 +185,23 @@ def _built(cfg, model, use_fallback, componentwise, norm):
         if jnp.asarray(1.0, np.float64).dtype != np.float64:
             raise RuntimeError("the compiled analysis traces under jax.enable_x64 only (float64 balls)")
         args = [_ball.Ball.exact(a, model) for a in (na, nb, light)]
-        checks = []
+        checks, gaps = [], []
         token, token_c = _recur.CHECKS.set(checks), _recur.COMPONENTWISE.set(componentwise)
+        token_d = _ball.DIVISORS.set(gaps)
         try:
             out, _ = shading.compute(cfg_, *args, None, k, eps, None, bk=bk, ops=ops)
         finally:
             _recur.CHECKS.reset(token)
             _recur.COMPONENTWISE.reset(token_c)
+            _ball.DIVISORS.reset(token_d)
         # (S, steps+1): diffuse; FLUSH absolute for the smallest bounds, 2^-50 relative above
         # (an absolute 2^-800 is lost in the rounding of any bound above 2^-747)
         b = out.bound()[0] * (1 + 2.0 ** -50) + FLUSH
         ok = jnp.all(jnp.stack([jnp.asarray(c, bool) for c in checks])) if checks else jnp.asarray(True)
-        return b, ok
+        # every divisor ball's gap from zero (``ball.DIVISORS``: where it is not positive, r = inf)
+        assumed = (jnp.all(jnp.stack([jnp.all((g <= 0) | (g >= TINY_DIVISOR)) for g in gaps]))
+                   if gaps else jnp.asarray(True))
+        return b, ok, assumed
 
     return jax.jit(run)
 
@@ -158,6 +221,12 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     check_assumptions("jax")           # the analysis itself is an XLA program, whatever backend
     if not available(fmt):
         return None
+    off = {f: v for f, v in xla_libm_errors().items() if not v <= LIBM_ULPS}
+    if off:
+        warnings.warn(f"engine='jit': XLA's float64 {', '.join(f'{f} errs by {v:.3g} ulps' for f, v in off.items())} "
+                      f"on this CPU, more than the {LIBM_ULPS:g} the compiled analysis assumes: the numpy "
+                      "engine gives the bound", RuntimeWarning, stacklevel=3)
+        return None
     model = dataclasses.replace(_ball.model(fmt, backend), compiled=True)
     a_na, a_nb, a_light, _, kk = shading._arguments(cfg, batch, fmt)
     arrays = [np.asarray(a, np.float64) for a in (a_na, a_nb, a_light)]
@@ -165,14 +234,24 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     def run(use_fallback, eps_):
         # on the CPU (the libm errors and XLA's arithmetic are the CPU's), float64 balls
         with jax.enable_x64(True), jax.default_device(jax.devices("cpu")[0]):
-            out, ok = _program(cfg, model, use_fallback)(*arrays, kk, eps_)
-            if not bool(ok):    # a step failed recur's checks: numpy's componentwise loop
-                out, _ = _program(cfg, model, use_fallback, True)(*arrays, kk, eps_)
-            return np.asarray(out)
+            out, ok, assumed = _program(cfg, model, use_fallback)(*arrays, kk, eps_)
+            if bool(ok) and bool(assumed):
+                return np.asarray(out)
+            if bool(assumed):    # a step failed recur's checks: numpy's componentwise loop
+                out, _, assumed = _program(cfg, model, use_fallback, True)(*arrays, kk, eps_)
+                if bool(assumed):
+                    return np.asarray(out)
+            raise _NotAssumed
 
     # the branch the method took comes from its own program (outside the analysis's x64 scope)
-    return _assembled(run, cfg, batch, method, na, nb, light, k, dtype=dtype, backend=backend,
-                      setup=setup, eps=eps, fallback=fallback, normalize=normalize)
+    try:
+        return _assembled(run, cfg, batch, method, na, nb, light, k, dtype=dtype, backend=backend,
+                          setup=setup, eps=eps, fallback=fallback, normalize=normalize)
+    except _NotAssumed:
+        warnings.warn(f"engine='jit': a divisor of {method}'s analysis lies within 2^-200 of zero, where the "
+                      "compiled engine's flush-to-zero argument does not hold: the numpy engine gives the bound",
+                      RuntimeWarning, stacklevel=3)
+        return None
 
 
 __all__ = ["bound", "available", "FLUSH"]

@@ -89,6 +89,7 @@ class _Norm:
             return _up(normM + _norm2(A[0, 0], A[0, 1], A[1, 0], A[1, 1]))
 
         self.gr, self.ge = growth(Rr), growth(Re)
+        self.gj = normM                     # ||S J S^-1||, rounded up: the recursion's growth
         self.rows = _up(xp.hypot(self.inv_up[:, 0], self.inv_up[:, 1]))   # ||row_i |S^-1| ||, (2, ...)
         self.ok = ok & xp.isfinite(self.gr) & xp.isfinite(self.ge)
 

@@ -16,38 +16,48 @@ the step is (nearly) a contraction, chosen per scanline from the step itself.
 The model
 ---------
 Every recurrence step of the kernels is linear in its 2-vector carry x with
-per-scanline constant coefficients, and so is its output y. Fix one admissible
-evaluation of the step (one choice of every rounding d, |d| <= u, every underflow term
-h, and of the constants' values in their balls): each operation z = (a op b)(1 + d) + h
-is then affine in the carry, so the computed step is F(x) = A x + b with A = F(x) - F(0)
-at h = 0 and b = F(0). For the computed carry x^_n, the float64 centre m_n and
-delta_n = x^_n - m_n:
+per-scanline constant coefficients, and so is its output y. Let J be the step's matrix
+at the constants' centres (the step run once on the exact unit carries e_1, e_2:
+"probes"), m_n the float64 centre of the computed carry x^_n and delta_n = x^_n - m_n.
+Then
 
-    delta_{n+1} = J delta_n + (A - J) delta_n + [F_{h=0}(m_n) - m_{n+1}] + F(0)
+    delta_{n+1} = J delta_n + E_n
 
-with J the step's matrix at the constants' centres. Each piece is bounded by the ball
-arithmetic itself:
+and E_n is bounded by the ball arithmetic itself: the step runs on the carry's balls
+(centres m_n, radii w_n >= |delta_n| componentwise) with the carry's deviation kept apart
+(``accuracy.analysis.split``): each value's deviation from its centre is lin, the carried
+delta through the operations at the constants' centres (for the new carry exactly
+J_c delta_n, J_c the step's matrix in exact arithmetic on those centres), plus eps,
+everything else - each operation's rounding, the constants' own deviations, the centres'
+roundings, products of deviations - with |eps| <= rl. So
 
-- J and |A - J| <= R entrywise: the step run once on the unit carries e_1, e_2 (exact
-  balls; "probes"): centres J e_j, radii R e_j;
-- [F_{h=0}(m_n) - m_{n+1}] <= loc_n componentwise: the step run on the point carry m_n
-  (radius 0): its own roundings and its constants' uncertainty at the centre, what
-  Higham calls the local error of the recurrence (*Accuracy and Stability of Numerical
-  Algorithms*, 2nd ed., ch. 3 and sec. 22 on linear recurrences);
-- |F(0)| <= H: the step run on a zero carry of a vanishing radius, which admits the
-  underflow term h at every operation (more than any one evaluation has);
+    |E_n| <= rl_n + |J_c - J| w_n,     |J_c - J| <= Re (the probes' exact radii)
 
-and the same for the exact value (no rounding, no h; the e radii). For ANY invertible S,
-with D_n >= ||S delta_n||_2:
+for every carry in the ball and every admissible evaluation, rounding terms included: each
+operation's rounding is taken at the binade of the value's whole ball, |m| + rl + |lin|'s
+bound (``ball``'s sharp form u binade(|m| + r)), so a value that the deviation may carry
+across a power of two is rounded at the larger binade. (Taking the rounding at the point
+carry m_n alone, as this module once did, misses that: 0.999 +- 0.002 times 0.9999 rounds
+at binade 1, not 1/2; ``tests/test_analysis_recur.py`` holds the case.) Nor does lin's
+bound (|L| |J| w componentwise, far above |L J| w for an output computed from the new
+carry) enter: J delta is the norm's. The same for the exact value (no rounding: the e
+radii), and |F(0)| <= H, the step run on a zero carry of a vanishing radius, which admits
+the underflow term h at every operation. A step's value that is not a ``Split`` (it went
+through an operation the split does not follow) bounds its whole deviation, and E_n
+is then bounded by that plus |J| w_n.
 
-    D_{n+1} <= (||S J S^-1|| + || |S| R |S^-1| ||) D_n + || |S| (loc_n + H) ||
+For ANY invertible S, with D_n >= ||S delta_n||_2:
+
+    D_{n+1} <= ||S J S^-1|| D_n + || |S| (|E_n| + H) ||
     |delta_n,i| <= || row_i |S^-1| || D_n
 
 (Cauchy-Schwarz for the last), and the output y_n = L x_n + ... likewise:
-|y^_n - m_y| <= ||L S^-1|| D_n + R_y |delta_n| + loc_y + H_y. S is a choice of
+|y^_n - m_y| <= min(||L S^-1|| D_n, |L| w_n) + |L_c - L| w_n + rl_y + H_y. S is a choice of
 tightness, never of soundness: every norm and inverse above is bounded rigorously from
 its float64 evaluation (2x2 closed forms, relative margins far above float64's roundings,
-the inverse's own error carried as a relative bound on |S^-1|).
+the inverse's own error carried as a relative bound on |S^-1|). The probes' radii R
+(what the step adds at the unit carries) size each candidate norm's growth
+||S J S^-1|| + || |S| R |S^-1| || for the choice of S only.
 
 The choice of S (the norms' algebra is ``accuracy.analysis.norms``)
 ------------------------------------------------------------------
@@ -64,8 +74,8 @@ recurrences at small phi. Per scanline the candidate with the smallest predicted
 cond(S) (G^n - 1)/(G - 1) wins; the identity (the 2-norm, exact for the rotation-like
 steps) is always a candidate.
 
-The componentwise carry runs beside it, from the same pieces (|delta_{n+1}| <= (|J| + R)
-|delta_n| + loc_n + H componentwise; |y^_n - m_y| <= (|L| + R_y) |delta_n| + loc_y + H_y),
+The componentwise carry runs beside it: the step's whole radii rl + |lin|'s bound, plus H,
+bound |delta_{n+1}| by themselves,
 each feeding the other its bound (both are bounds: the smaller is one): it is the tighter
 in the first steps, where a norm's cond(S) costs more than a few steps of |J|'s growth,
 and where the deviation is anisotropic (De Moivre's radial drift n |eta| against its far
@@ -84,6 +94,7 @@ import numpy as np
 from .ball import Ball
 from .norms import _candidates, _mat, _Norm, _up, _usable
 from .rounding import xp_of
+from .split import Split, parts
 
 NORM = True                    # False: componentwise only (the comparison of tests/test_analysis_recur.py)
 
@@ -190,13 +201,16 @@ def recur(step, init, length):
         Jc = _mat([[bc(p1[0].m), bc(p2[0].m)], [bc(p1[1].m), bc(p2[1].m)]])
         J = Jc.astype(np.float64)
         cut = _up(xp.abs(Jc - J).astype(np.float64))
+        # R: the probes' radii, what the step adds at the unit carries: they size the norms'
+        # growth for the choice of S (``_Norm.predicted``); the bound itself takes the step's
+        # own radius at every carry (``beyond``), never R
         Rr = _mat([[bc(p1[0].r), bc(p2[0].r)], [bc(p1[1].r), bc(p2[1].r)]]) + cut
         Re = _mat([[bc(p1[0].e), bc(p2[0].e)], [bc(p1[1].e), bc(p2[1].e)]]) + cut
         by = lambda a: _bc(a, Y)          # noqa: E731
         L1c, L2c = by(p1[2].m), by(p2[2].m)
         L1, L2 = L1c.astype(np.float64), L2c.astype(np.float64)
         cut1, cut2 = _up(xp.abs(L1c - L1).astype(np.float64)), _up(xp.abs(L2c - L2).astype(np.float64))
-        Ly_r1, Ly_r2, Ly_e1, Ly_e2 = by(p1[2].r) + cut1, by(p2[2].r) + cut2, by(p1[2].e) + cut1, by(p2[2].e) + cut2
+        Le1, Le2 = by(p1[2].e) + cut1, by(p2[2].e) + cut2
         H1, H2, Hy = bc(h[0].r), bc(h[1].r), by(h[2].r)
         # linearity, elementwise: no constant term, and the probes' matrix reproduces the step
         # at pseudo-random carries (a coupling of elements or a nonlinearity shows at once);
@@ -248,31 +262,39 @@ def recur(step, init, length):
     w1r, w2r = xp.broadcast_to(x1.r, P), xp.broadcast_to(x2.r, P)
     w1e, w2e = xp.broadcast_to(x1.e, P), xp.broadcast_to(x2.e, P)
     Dr, De = N.of(w1r, w2r), N.of(w1e, w2e)
-    # the componentwise carry beside it, from the same pieces: |A| <= |J| + R entrywise
-    aJ = xp.abs(J)
-    Ar, Ae = _up(aJ + Rr), _up(aJ + Re)
-    aL1, aL2 = xp.abs(L1), xp.abs(L2)
+    aJ, aL1, aL2 = xp.abs(J), xp.abs(L1), xp.abs(L2)
+
+    def eps(q, i, v1, v2, exact):
+        """A bound on |E| for the new carry's component i: (computed or exact) - centre -
+        (J delta)_i, |delta| <= v. A ``Split`` kept lin apart: eps, and |J_centres - J| |delta|
+        (the probes' e radii bound it); a plain ``Ball`` bounds the whole deviation."""
+        rl, el, kept = parts(q)
+        own = _bc(el if exact else rl, P)
+        far = Re if kept else aJ
+        return _up(own + far[i, 0] * v1 + far[i, 1] * v2)
 
     def one(m1, m2, w1r, w2r, w1e, w2e, Dr, De):
         """One step: the output's ball, and the next carry's centres and bounds."""
         with np.errstate(all="ignore"):
-            q1, q2, qy = _probe(step, (Ball.exact(m1, model), Ball.exact(m2, model)))
-            # the output: min(||L S^-1|| D, |L| |delta|) + R_y |delta| + loc_y (+ H_y)
-            dyr = Ly_r1 * by(w1r) + Ly_r2 * by(w2r)
-            dye = Ly_e1 * by(w1e) + Ly_e2 * by(w2e)
-            lin_r = xp.minimum(_usable(lyn * by(Dr), Yusable), aL1 * by(w1r) + aL2 * by(w2r))
-            lin_e = xp.minimum(_usable(lyn * by(De), Yusable), aL1 * by(w1e) + aL2 * by(w2e))
-            yr = _up(lin_r + dyr + qy.r + Hy)
-            ye = _up(lin_e + dye + qy.e)
-            # the carry: in the norm, D_{n+1} <= G D_n + || |S| (loc + H) ||, and componentwise
-            l1r, l2r = _bc(q1.r, P) + H1, _bc(q2.r, P) + H2
-            l1e, l2e = _bc(q1.e, P), _bc(q2.e, P)
-            nDr = _usable(_up(N.gr * Dr + N.of(l1r, l2r)), usable)
-            nDe = _usable(_up(N.ge * De + N.of(l1e, l2e)), usable)
-            c1r = _up(Ar[0, 0] * w1r + Ar[0, 1] * w2r + l1r)
-            c2r = _up(Ar[1, 0] * w1r + Ar[1, 1] * w2r + l2r)
-            c1e = _up(Ae[0, 0] * w1e + Ae[0, 1] * w2e + l1e)
-            c2e = _up(Ae[1, 0] * w1e + Ae[1, 1] * w2e + l2e)
+            # the step on the carry's balls, their deviation kept apart (``split``)
+            q1, q2, qy = _probe(step, (Split.carry(m1, w1r, w1e, model), Split.carry(m2, w2r, w2e, model)))
+            b1, b2, b1e, b2e = by(w1r), by(w2r), by(w1e), by(w2e)
+            # the output: min(||L S^-1|| D, |L| |delta|) + |L_centres - L| |delta| + eps_y
+            rly, ely, kept = parts(qy)
+            if kept:
+                lin_r = xp.minimum(_usable(lyn * by(Dr), Yusable), aL1 * b1 + aL2 * b2)
+                lin_e = xp.minimum(_usable(lyn * by(De), Yusable), aL1 * b1e + aL2 * b2e)
+                yr = _up(lin_r + Le1 * b1 + Le2 * b2 + _bc(rly, Y) + Hy)
+                ye = _up(lin_e + Le1 * b1e + Le2 * b2e + _bc(ely, Y))
+            else:
+                yr, ye = _up(_bc(qy.r, Y) + Hy), _bc(qy.e, Y)
+            # the carry: in the norm, D_{n+1} <= ||S J S^-1|| D_n + || |S| (|E| + H) ||
+            nDr = _usable(_up(N.gj * Dr + N.of(eps(q1, 0, w1r, w2r, False) + H1,
+                                               eps(q2, 1, w1r, w2r, False) + H2)), usable)
+            nDe = _usable(_up(N.gj * De + N.of(eps(q1, 0, w1e, w2e, True), eps(q2, 1, w1e, w2e, True))), usable)
+            # and componentwise: the step's whole radii
+            c1r, c2r = _up(_bc(q1.r, P) + H1), _up(_bc(q2.r, P) + H2)
+            c1e, c2e = _bc(q1.e, P), _bc(q2.e, P)
             # each bound feeds the other (both are bounds: the smaller is one)
             w1r, w2r = xp.minimum(c1r, _up(rows0 * nDr)), xp.minimum(c2r, _up(rows1 * nDr))
             w1e, w2e = xp.minimum(c1e, _up(rows0 * nDe)), xp.minimum(c2e, _up(rows1 * nDe))

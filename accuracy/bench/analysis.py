@@ -40,11 +40,14 @@ def time_analysis(cfg, methods_, log, env=None) -> dict:
                 ratio = a["seconds"] / p["seconds"]
                 rec = {"method": m, "engine": engine, "backend": backend, "dtype": dtype, "scanlines": S, "k": k,
                        "seconds_kernel": p["seconds"], "seconds_analysis": a["seconds"], "ratio": ratio,
+                       # the first call: the compilation (jit), or a numpy run with cold caches
+                       "seconds_first_call": a["seconds_first_call"],
                        "ns_per_pixel_analysis": a["seconds"] / (S * (k + 1)) * 1e9,
                        "runs": a["runs"], "limit": t.limit, "met": t.met(ratio)}
                 recs.append(rec)
                 log(f"  analysis {m:<16} {engine:<5} {S:>6} x {k + 1:<5} bound {rec['seconds_analysis'] * 1e3:9.1f} ms"
-                    f"  kernel {rec['seconds_kernel'] * 1e3:7.3f} ms  x {ratio:.0f}")
+                    f"  kernel {rec['seconds_kernel'] * 1e3:7.3f} ms  x {ratio:.0f}"
+                    f"  first call {rec['seconds_first_call']:.1f} s")
     out = section_result(env, cfg, cfg.analysis_sizes, cfg.analysis_repeats, dtype, backend, methods_, recs)
     out["config"]["engines"] = list(cfg.analysis_engines)
     return out
@@ -79,17 +82,21 @@ def section(result: dict) -> list:
          f"{c['dtype']}; medians of {c['repeats']} interleaved rounds, inputs rotating over {c['input_sets']} "
          f"sets, seed {c['seed']}. The analysis runs the pipeline's own code on balls (a centre and two "
          "float64 radii a value), by two engines: `jit` traces it into one compiled XLA program, a recurrence "
-         "one scan (`accuracy.analysis.compiled`; its compilation is left in the warm-up call), and `numpy` "
+         "one scan (`accuracy.analysis.compiled`; its compilation is in the first call, timed apart and "
+         "left out of the medians), and `numpy` "
          "runs every operation as numpy passes and a recurrence step as a Python loop (the reference). The "
          f"kernel is the compiled pipeline. The target is {t.what} ({', '.join(t.params['methods'])}, engine "
          f"{TARGET_ENGINE}). A ball operation is about ten float64 operations where the kernel's is one "
          "float32 one, and a recurrence's step also carries its deviation in a norm beside the radii, one "
          "step after another.", ""]
     L += header(result["environment"]) + [""]
-    L += ["| method | engine | scanlines x samples | analysis ms | kernel ms | ratio | analysis ns/pixel |",
-          "|---|---|---|---|---|---|---|"]
+    L += ["| method | engine | scanlines x samples | analysis ms | kernel ms | ratio | analysis ns/pixel "
+          "| first call s |",
+          "|---|---|---|---|---|---|---|---|"]
     for r in result["records"]:
+        first = r.get("seconds_first_call")
         L.append(f"| {r['method']} | {r.get('engine', 'numpy')} | {r['scanlines']} x {r['k'] + 1} | "
                  f"{r['seconds_analysis'] * 1e3:.0f} | "
-                 f"{r['seconds_kernel'] * 1e3:.3f} | {r['ratio']:.0f} | {r['ns_per_pixel_analysis']:.0f} |")
+                 f"{r['seconds_kernel'] * 1e3:.3f} | {r['ratio']:.0f} | {r['ns_per_pixel_analysis']:.0f} | "
+                 f"{'-' if first is None else f'{first:.1f}'} |")
     return L + [""]

@@ -66,9 +66,12 @@ class Interleaved:
 
     def __init__(self):
         self.cands = {}     # name -> (callable that runs once and blocks, list of seconds)
+        self.first = {}     # name -> seconds of its first call (a compiled program's compilation)
 
     def add(self, name, once):
+        t0 = time.perf_counter()
         once()                                # compile and warm up
+        self.first[name] = time.perf_counter() - t0
         once()
         self.cands[name] = (once, [])
 
@@ -81,7 +84,8 @@ class Interleaved:
                 once()
                 times.append(time.perf_counter() - t0)
                 faults[name].append(minor_faults() - f0)
-        return {name: stats(times, faults[name]) for name, (_, times) in self.cands.items()}
+        return {name: dict(stats(times, faults[name]), seconds_first_call=self.first.get(name))
+                for name, (_, times) in self.cands.items()}
 
 
 def back_to_back(once, runs: int) -> dict:

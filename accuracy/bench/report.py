@@ -62,8 +62,8 @@ def target_rows(result: dict) -> list:
     if result.get("door"):         # measured in the same rounds, at both sizes (bench.door)
         from .door import door_rows
 
-        for row in door_rows(result["door"]):
-            add(*row)
+        for what, target, value, ok in door_rows(result["door"]):
+            add(what, target, value + _other_run(result["door"], result), ok)
     for m in () if result.get("door") else door.params["methods"]:
         r = by.get((m, door.params["backend"], door.params["dtype"]))
         if r and r.get("seconds_shade"):
@@ -74,8 +74,8 @@ def target_rows(result: dict) -> list:
     if result.get("analysis"):     # the rounding-error analysis against its kernel (bench.analysis)
         from .analysis import analysis_rows
 
-        for row in analysis_rows(result["analysis"]):
-            add(*row)
+        for what, target, value, ok in analysis_rows(result["analysis"]):
+            add(what, target, value + _other_run(result["analysis"], result), ok)
     t = TARGETS["truth_rate"]
     for tr in result.get("truth", []):
         if tr["fast"]:
@@ -104,6 +104,15 @@ def target_rows(result: dict) -> list:
     return rows
 
 
+def _other_run(section: dict, result: dict) -> str:
+    """Where a section was measured in another run than the table's (``--only``): which."""
+    e, main = section.get("environment") or {}, result.get("environment") or {}
+    if (e.get("git_commit"), e.get("date")) == (main.get("git_commit"), main.get("date")):
+        return ""
+    cpu = (e.get("machine") or {}).get("cpu", "machine not recorded")
+    return f"; another run: commit {str(e.get('git_commit'))[:7]}, {e.get('date')}, {cpu}"
+
+
 def targets_table(result: dict) -> list:
     """The targets, each with the measured value beside it (met or not)."""
     rows = target_rows(result)
@@ -115,7 +124,8 @@ def targets_table(result: dict) -> list:
             "memory left untouched, so any program's fresh output, the floor's included, sometimes "
             "faults in page by page); the median of all runs and the count of faulted runs are beside it. "
             "The targets are data, `accuracy/bench/targets.py`.", ""]
-    return ([f"## The targets ({c['scanlines']} x {c['k'] + 1}, this machine, this run)", ""] + note +
+    return ([f"## The targets ({c['scanlines']} x {c['k'] + 1}, this machine, this run; a row measured in "
+             "another run names it)", ""] + note +
             ["| what | target | measured | |", "|---|---|---|---|"] +
             [f"| {a} | {b} | {v} | {ok} |" for a, b, v, ok in rows] + [""])
 
