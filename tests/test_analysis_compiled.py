@@ -176,15 +176,15 @@ def test_xla_float64_functions_are_checked_on_this_cpu():
     assert errs["sqrt"] <= 0.5 + 1e-9           # IEEE: correctly rounded
 
 
-def _numpy_given(monkeypatch, what, **patch):
+def _numpy_given(monkeypatch, what, module=compiled, **patch):
     na, nb, light = _design("float32", 2990)
-    ref = analysis.bound("demoivre", na, nb, light, 6, dtype="float32", backend="jax")
+    ref = analysis.bound("slerp", na, nb, light, 6, dtype="float32", backend="jax")
     for name, value in patch.items():
-        monkeypatch.setattr(compiled, name, value)
+        monkeypatch.setattr(module, name, value)
     compiled._built.cache_clear()
     try:
         with pytest.warns(RuntimeWarning, match=what):
-            got = analysis.bound("demoivre", na, nb, light, 6, dtype="float32", backend="jax", engine="jit")
+            got = analysis.bound("slerp", na, nb, light, 6, dtype="float32", backend="jax", engine="jit")
     finally:
         compiled._built.cache_clear()
     assert np.array_equal(got, ref)
@@ -196,4 +196,36 @@ def test_a_library_off_its_assumed_ulps_sends_the_call_to_numpy(monkeypatch):
 
 def test_a_divisor_near_zero_sends_the_call_to_numpy(monkeypatch):
     # every divisor gap of a real design is far above 2^-200: a threshold of 2 catches them all
-    _numpy_given(monkeypatch, "divisor", TINY_DIVISOR=2.0)
+    from accuracy.analysis import ball
+
+    _numpy_given(monkeypatch, "divisor", module=ball, TINY_DIVISOR=2.0)
+
+
+def test_a_division_inside_a_recurrence_step_is_checked_too():
+    # a scan's body collects its own divisor checks and returns them (no tracer leaks out)
+    import jax
+
+    from accuracy.analysis import ball as B
+    mdl = B.model(FORMATS["float32"], "jax")
+    import dataclasses
+    mdl = dataclasses.replace(mdl, compiled=True)
+
+    def run(x0, c):
+        cb = B.Ball.exact(c, mdl)
+
+        def step(s):
+            x, y = s
+            return (x / cb, y * cb), x
+        checks, lin = [], []
+        t1, t2 = B.DIVISORS.set(checks), recur.CHECKS.set(lin)
+        try:
+            out = recur.recur(step, (B.Ball.exact(x0, mdl), B.Ball.exact(x0, mdl)), 5)
+        finally:
+            B.DIVISORS.reset(t1)
+            recur.CHECKS.reset(t2)
+        return out.r, jax.numpy.all(jax.numpy.stack(checks))
+    with jax.enable_x64(True):
+        r, ok = jax.jit(run)(np.array([0.5, 0.25]), np.array([1.5, 1e-70]))
+        assert bool(ok) is False                   # 1e-70 is no divisor gap under 2^-200...
+        r, ok = jax.jit(run)(np.array([0.5, 0.25]), np.array([1.5, 0.75]))
+        assert bool(ok) and np.isfinite(np.asarray(r)).all()

@@ -209,3 +209,20 @@ def test_any_carry_in_the_initial_ball_stays_inside(J, x0, rel, t):
         if not np.isfinite(float(ball.r[0])):
             break
         assert abs(float(v) - float(ball.m[0])) <= float(ball.r[0]), n
+
+
+def test_a_step_through_an_operation_the_split_does_not_follow_is_bounded_whole():
+    # x / b goes through Ball's division (a plain Ball: its share of J_c delta is not in
+    # lin): the step is bounded whole - never below the componentwise ball's bound
+    mdl = B.model(FORMATS["float32"], "numpy")
+    a, b = (B.Ball.exact(np.float64(np.float32(v)), mdl) for v in (0.75, 1.25))
+
+    def step(c):
+        x, y = c
+        xn = x * a + y / b
+        return (xn, y * a), xn
+    init = (B.Ball(np.array([0.999]), np.array([2e-3]), np.array([1e-4]), mdl),
+            B.Ball(np.array([0.5]), np.array([1e-3]), np.array([1e-4]), mdl))
+    got, ball = recur.recur(step, init, 4), recur.componentwise(step, init, 4)
+    for g, w in zip(got, ball):
+        assert float(g.r[0]) >= float(w.r[0]) * (1 - 1e-12) and float(g.e[0]) >= float(w.e[0]) * (1 - 1e-12)

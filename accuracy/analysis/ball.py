@@ -98,16 +98,19 @@ def _up_own(x, scaled=False):
     return x
 
 
-# the compiled analysis's divisor gaps (``accuracy.analysis.compiled``: it sets a list while
-# tracing, and its program returns whether each gap is 0 or more than 2^-200)
+# the compiled analysis's divisor checks (``accuracy.analysis.compiled``: it sets a list while
+# tracing, and its program returns whether every divisor ball's gap from zero, |m| - r, is
+# either not positive (then r = inf) or at least TINY_DIVISOR; a scan's body collects its
+# own and returns them, ``recur.scanned``)
 DIVISORS = contextvars.ContextVar("accuracy_analysis_divisors", default=None)
+TINY_DIVISOR = 2.0 ** -200
 
 
 def _report_divisor(xp, gap):
-    """A traced division's divisor gap |m| - r, for the compiled analysis's check."""
-    gaps = DIVISORS.get() if xp is not np else None
-    if gaps is not None:
-        gaps.append(gap)
+    """A traced division's divisor gap |m| - r, checked for the compiled analysis."""
+    checks = DIVISORS.get() if xp is not np else None
+    if checks is not None:
+        checks.append(xp.all((gap <= 0) | (gap >= TINY_DIVISOR)))
 
 
 def binade(x):

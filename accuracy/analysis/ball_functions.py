@@ -283,13 +283,15 @@ def stack(balls, axis=0):
                     xp.stack([b.maybe_false for b in balls], axis=axis))
     model = next(b.model for b in balls if isinstance(b, Ball))
     balls = [b if isinstance(b, Ball) else Ball.exact(b, model) for b in balls]
-    xp = xp_of(*(a for b in balls for a in (b.m, b.r, b.e)))
     shape = np.broadcast_shapes(*(b.shape for b in balls))
     from .split import Split
 
     if all(isinstance(b, Split) for b in balls):     # a recurrence step's values, kept split
-        parts = [[xp.broadcast_to(getattr(b, k), shape) for b in balls] for k in ("m", "rl", "el", "sr", "se")]
-        return Split(*(xp.stack(p, axis=axis) for p in parts), model)
+        keys = ("m", "rl", "el", "sr", "se")
+        xp = xp_of(*(getattr(b, k) for b in balls for k in keys))
+        parts = [[xp.broadcast_to(getattr(b, k), shape) for b in balls] for k in keys]
+        return Split(*(xp.stack(p, axis=axis) for p in parts), model, balls[0].seen)
+    xp = xp_of(*(a for b in balls for a in (b.m, b.r, b.e)))
     parts = [[xp.broadcast_to(getattr(b, k), shape) for b in balls] for k in ("m", "r", "e")]
     return Ball(*(xp.stack(p, axis=axis) for p in parts), model)
 

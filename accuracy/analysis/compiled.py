@@ -79,12 +79,11 @@ from .arith import BallOps, backend as ball_backend
 
 FLUSH = 2.0 ** -800
 LIBM_ULPS = 4.0          # what the centres' margin assumes of XLA's float64 functions (module docstring)
-TINY_DIVISOR = 2.0 ** -200   # every divisor ball's gap from zero, where finite (``FLUSH``)
 
 
 
 class _NotAssumed(Exception):
-    """A divisor ball within TINY_DIVISOR of zero: the compiled engine's bound is not one."""
+    """A divisor ball within ``ball.TINY_DIVISOR`` of zero: the compiled engine's bound is not one."""
 
 
 def _sample_arguments():
@@ -198,9 +197,8 @@ def _built(cfg, model, use_fallback, componentwise, norm):
         # (an absolute 2^-800 is lost in the rounding of any bound above 2^-747)
         b = out.bound()[0] * (1 + 2.0 ** -50) + FLUSH
         ok = jnp.all(jnp.stack([jnp.asarray(c, bool) for c in checks])) if checks else jnp.asarray(True)
-        # every divisor ball's gap from zero (``ball.DIVISORS``: where it is not positive, r = inf)
-        assumed = (jnp.all(jnp.stack([jnp.all((g <= 0) | (g >= TINY_DIVISOR)) for g in gaps]))
-                   if gaps else jnp.asarray(True))
+        # every divisor ball's gap from zero (``ball.DIVISORS``)
+        assumed = jnp.all(jnp.stack([jnp.asarray(g, bool) for g in gaps])) if gaps else jnp.asarray(True)
         return b, ok, assumed
 
     return jax.jit(run)

@@ -109,14 +109,39 @@ def componentwise(step, init, length):
         carry, y = step(carry)
         outs.append(y)
         if n == 0 and length > 1 and _traced((carry, y)):
-            import jax
-
-            _, ys = jax.lax.scan(lambda c, _: step(c), carry, None, length=length - 1)
+            _, ys = _scan(step, carry, length - 1)
             from .ball_functions import concatenate
 
             first = y.reshape(1, *y.shape)
             return concatenate([first, ys])
     return outs
+
+
+def _scan(f, carry, length):
+    """``lax.scan`` of ``f(carry) -> (carry, y)``. The divisor checks the compiled analysis
+    collects while tracing (``ball.DIVISORS``) are made inside the body, returned as one of
+    its outputs and joined outside: a tracer of the body never leaves it."""
+    import jax
+    import jax.numpy as jnp
+
+    from .ball import DIVISORS
+
+    outer = DIVISORS.get()
+    if outer is None:
+        return jax.lax.scan(lambda c, _: f(c), carry, None, length=length)
+
+    def body(c, _):
+        mine = []
+        token = DIVISORS.set(mine)
+        try:
+            c2, y = f(c)
+        finally:
+            DIVISORS.reset(token)
+        return c2, (y, jnp.all(jnp.stack(mine)) if mine else jnp.asarray(True))
+
+    c, (ys, oks) = jax.lax.scan(body, carry, None, length=length)
+    outer.append(jnp.all(oks))
+    return c, ys
 
 
 def _traced(tree):
@@ -264,11 +289,13 @@ def recur(step, init, length):
     Dr, De = N.of(w1r, w2r), N.of(w1e, w2e)
     aJ, aL1, aL2 = xp.abs(J), xp.abs(L1), xp.abs(L2)
 
-    def eps(q, i, v1, v2, exact):
+    def eps(q, i, v1, v2, exact, whole):
         """A bound on |E| for the new carry's component i: (computed or exact) - centre -
         (J delta)_i, |delta| <= v. A ``Split`` kept lin apart: eps, and |J_centres - J| |delta|
         (the probes' e radii bound it); a plain ``Ball`` bounds the whole deviation."""
         rl, el, kept = parts(q)
+        if whole:
+            rl, el, kept = q.r, q.e, False
         own = _bc(el if exact else rl, P)
         far = Re if kept else aJ
         return _up(own + far[i, 0] * v1 + far[i, 1] * v2)
@@ -277,11 +304,15 @@ def recur(step, init, length):
         """One step: the output's ball, and the next carry's centres and bounds."""
         with np.errstate(all="ignore"):
             # the step on the carry's balls, their deviation kept apart (``split``)
-            q1, q2, qy = _probe(step, (Split.carry(m1, w1r, w1e, model), Split.carry(m2, w2r, w2e, model)))
+            seen = Split.tracker()
+            q1, q2, qy = _probe(step, (Split.carry(m1, w1r, w1e, model, seen), Split.carry(m2, w2r, w2e, model, seen)))
+            # a whole radius read inside the step (an operation the split does not follow):
+            # no value's lin is then known to be J_c delta's (``split``), all are whole
+            whole = seen.whole
             b1, b2, b1e, b2e = by(w1r), by(w2r), by(w1e), by(w2e)
             # the output: min(||L S^-1|| D, |L| |delta|) + |L_centres - L| |delta| + eps_y
             rly, ely, kept = parts(qy)
-            if kept:
+            if kept and not whole:
                 lin_r = xp.minimum(_usable(lyn * by(Dr), Yusable), aL1 * b1 + aL2 * b2)
                 lin_e = xp.minimum(_usable(lyn * by(De), Yusable), aL1 * b1e + aL2 * b2e)
                 yr = _up(lin_r + Le1 * b1 + Le2 * b2 + _bc(rly, Y) + Hy)
@@ -289,9 +320,10 @@ def recur(step, init, length):
             else:
                 yr, ye = _up(_bc(qy.r, Y) + Hy), _bc(qy.e, Y)
             # the carry: in the norm, D_{n+1} <= ||S J S^-1|| D_n + || |S| (|E| + H) ||
-            nDr = _usable(_up(N.gj * Dr + N.of(eps(q1, 0, w1r, w2r, False) + H1,
-                                               eps(q2, 1, w1r, w2r, False) + H2)), usable)
-            nDe = _usable(_up(N.gj * De + N.of(eps(q1, 0, w1e, w2e, True), eps(q2, 1, w1e, w2e, True))), usable)
+            nDr = _usable(_up(N.gj * Dr + N.of(eps(q1, 0, w1r, w2r, False, whole) + H1,
+                                               eps(q2, 1, w1r, w2r, False, whole) + H2)), usable)
+            nDe = _usable(_up(N.gj * De + N.of(eps(q1, 0, w1e, w2e, True, whole),
+                                               eps(q2, 1, w1e, w2e, True, whole))), usable)
             # and componentwise: the step's whole radii
             c1r, c2r = _up(_bc(q1.r, P) + H1), _up(_bc(q2.r, P) + H2)
             c1e, c2e = _bc(q1.e, P), _bc(q2.e, P)
@@ -304,15 +336,13 @@ def recur(step, init, length):
 
     carry = (m1, m2, w1r, w2r, w1e, w2e, Dr, De)
     if traced:
-        import jax
-
         f64 = lambda a: xp.asarray(a, np.float64)   # noqa: E731  (one carry type throughout)
         carry = tuple(f64(xp.broadcast_to(a, P)) for a in carry)
 
-        def body(c, _):
+        def body(c):
             c2, y = one(*c)
             return tuple(f64(a) for a in c2), tuple(f64(a) for a in y)
-        _, (ym, yr, ye) = jax.lax.scan(body, carry, None, length=length)
+        _, (ym, yr, ye) = _scan(body, carry, length)
         return Ball(ym, yr, ye, model)
     outs = []
     for _ in range(length):

@@ -36,30 +36,61 @@ from .ball import Ball, _is_pow2, _up
 from .rounding import xp_of
 
 
+def _lin(x):
+    """A bound on |lin| as computed: in numpy as it is (a few float64 roundings below the
+    margins of its two uses, the binade's ``UP`` and ``recur``'s rounding up of the whole
+    radius; a NaN, from inf * 0, reads there as inf), traced held at the compiled
+    analysis's radii's floor (``ball._up_traced``)."""
+    return x if xp_of(x) is np else _up(x)
+
+
+class _Seen:
+    """Whether an operation of the step read a value's whole radius (``Split.r``, ``.e``)."""
+
+    def __init__(self):
+        self.whole = False
+
+
 class Split(Ball):
     """A value of one recurrence step: centre m; eps's radii rl, el; lin's radii sr, se."""
 
-    def __init__(self, m, rl, el, sr, se, model):      # noqa: D107 (no Ball.__init__: no conversions)
+    def __init__(self, m, rl, el, sr, se, model, seen=None):   # noqa: D107 (no conversions)
         self.m, self.rl, self.el, self.sr, self.se, self.model = m, rl, el, sr, se, model
+        self.seen = seen if seen is not None else _Seen()
 
-    # what every other operation sees: the whole deviation
+    # what every other operation sees: the whole deviation. Such an operation's result is a
+    # plain Ball, whose radius a later sum takes into eps while its lin part, a share of
+    # J_c delta, is then missing from lin: the step's bound (``recur``) takes every value
+    # whole once this has been read
     @property
     def r(self):
+        self.seen.whole = True
         return self.rl + self.sr
 
     @property
     def e(self):
+        self.seen.whole = True
         return self.el + self.se
 
+    @property
+    def shape(self):
+        return np.broadcast_shapes(np.shape(self.m), np.shape(self.rl), np.shape(self.sr),
+                                   np.shape(self.el), np.shape(self.se))
+
+    @staticmethod
+    def tracker():
+        """A fresh record of whole-radius reads, for one step's carries."""
+        return _Seen()
+
     @classmethod
-    def carry(cls, m, w_r, w_e, model):
+    def carry(cls, m, w_r, w_e, model, seen=None):
         """A carry of the step: all of its deviation is lin (it is delta itself)."""
         xp = xp_of(m, w_r, w_e)
         zero = xp.zeros(np.shape(m))
-        return cls(m, zero, zero, w_r, w_e, model)
+        return cls(m, zero, zero, w_r, w_e, model, seen)
 
     def _rounded(self, ball: Ball, sr, se):
-        return Split(ball.m, ball.r, ball.e, sr, se, self.model)
+        return Split(ball.m, ball.r, ball.e, sr, se, self.model, self.seen)
 
     def _sum(self, o, sign):
         if not isinstance(o, Split):
@@ -68,7 +99,7 @@ class Split(Ball):
         else:
             osr, ose = o.sr, o.se
         m = self.m + o.m if sign > 0 else self.m - o.m
-        sr, se = _up(self.sr + osr), _up(self.se + ose)
+        sr, se = _lin(self.sr + osr), _lin(self.se + ose)
         orl, oel = (o.rl, o.el) if isinstance(o, Split) else (o.r, o.e)
         b = self._round(m, self.rl + orl, self.el + oel, kind="add", slack=sr)
         return self._rounded(b, sr, se)
@@ -85,7 +116,7 @@ class Split(Ball):
         return (-self)._sum(other, +1)
 
     def __neg__(self):
-        return Split(-self.m, self.rl, self.el, self.sr, self.se, self.model)
+        return Split(-self.m, self.rl, self.el, self.sr, self.se, self.model, self.seen)
 
     def __mul__(self, other):
         if isinstance(other, Split):            # two carry values: not a linear step's
@@ -95,7 +126,7 @@ class Split(Ball):
         ax, ac = xp.abs(self.m), xp.abs(c.m)
         rl = ax * c.r + (ac + c.r) * self.rl + self.sr * c.r
         el = ax * c.e + (ac + c.e) * self.el + self.se * c.e
-        sr, se = _up(ac * self.sr), _up(ac * self.se)
+        sr, se = _lin(ac * self.sr), _lin(ac * self.se)
         exact = not isinstance(other, Ball) and _is_pow2(c.m)
         b = self._round(self.m * c.m, rl, el, rounded=not exact, kind="mul", slack=sr)
         return self._rounded(b, sr, se)
@@ -110,6 +141,10 @@ class Split(Ball):
 
     def __repr__(self):
         return f"Split(m={self.m!r}, rl={self.rl!r}, sr={self.sr!r})"
+
+    def whole_radii(self):
+        """(r, e) without marking the step (``recur`` reads them after the step)."""
+        return self.rl + self.sr, self.el + self.se
 
 
 def parts(q):
