@@ -102,33 +102,22 @@ def _sample_arguments():
 @functools.lru_cache(maxsize=1)
 def xla_libm_errors() -> dict:
     """XLA's float64 acos, atan2, cos, sin and sqrt on this CPU: the largest error in float64
-    ulps of the exact value (mpmath, 80 bits, a private context) over ``_sample_arguments``.
+    ulps of the exact value over ``_sample_arguments``, by ``accuracy.libm``'s own evaluation
+    (jax.jit, as the pipeline calls it) and exact values (mpmath, a private context).
     Measured once a process, the first time the compiled analysis runs: the centres'
     margin assumes LIBM_ULPS, and the records in ``accuracy/data/libm_errors.json`` come
     from another machine's jaxlib."""
     import jax
-    import jax.numpy as jnp
-    import mpmath
 
-    ctx = mpmath.mp.clone()
-    ctx.prec = 80
-    fns = {"acos": (jnp.arccos, ctx.acos), "cos": (jnp.cos, ctx.cos), "sin": (jnp.sin, ctx.sin),
-           "sqrt": (jnp.sqrt, ctx.sqrt), "atan2": (jnp.arctan2, ctx.atan2)}
+    from ..libm.errors import errors
+    from ..libm.evaluate import evaluate, exact
+
     out = {}
-    with jax.enable_x64(True), jax.default_device(jax.devices("cpu")[0]):
+    with jax.default_device(jax.devices("cpu")[0]):
         for name, args in _sample_arguments().items():
-            xla, exact = fns[name]
-            got = np.asarray(jax.jit(xla)(*(jnp.asarray(a, np.float64) for a in args)), np.float64)
-            worst = 0.0
-            for i in range(got.size):
-                want = exact(*(ctx.mpf(float(a[i])) for a in args))
-                if want == 0:
-                    err = 0.0 if got[i] == 0 else np.inf
-                else:
-                    ulp = ctx.ldexp(1, int(ctx.floor(ctx.log(abs(want), 2))) - 52)
-                    err = float(abs(ctx.mpf(float(got[i])) - want) / ulp)
-                worst = max(worst, err)
-            out[name] = worst
+            got = evaluate(name, "float64", "jax", args)
+            ulps, _ = errors(got, *exact(name, "float64", args), "float64")
+            out[name] = float(np.max(ulps))
     return out
 
 
