@@ -93,14 +93,13 @@ class Split(Ball):
         return Split(ball.m, ball.r, ball.e, sr, se, self.model, self.seen)
 
     def _sum(self, o, sign):
-        if not isinstance(o, Split):
+        if isinstance(o, Split):
+            orl, oel, osr, ose = o.rl, o.el, o.sr, o.se
+        else:                                   # a constant: no lin part
             o = self._lift(o)
-            osr = ose = 0.0
-        else:
-            osr, ose = o.sr, o.se
+            orl, oel, osr, ose = o.r, o.e, 0.0, 0.0
         m = self.m + o.m if sign > 0 else self.m - o.m
         sr, se = _lin(self.sr + osr), _lin(self.se + ose)
-        orl, oel = (o.rl, o.el) if isinstance(o, Split) else (o.r, o.e)
         b = self._round(m, self.rl + orl, self.el + oel, kind="add", slack=sr)
         return self._rounded(b, sr, se)
 
@@ -141,10 +140,6 @@ class Split(Ball):
 
     def __repr__(self):
         return f"Split(m={self.m!r}, rl={self.rl!r}, sr={self.sr!r})"
-
-    def whole_radii(self):
-        """(r, e) without marking the step (``recur`` reads them after the step)."""
-        return self.rl + self.sr, self.el + self.se
 
 
 def parts(q):
