@@ -42,28 +42,51 @@ DESIGNS = {
 }
 
 
-# k = 4096 under `slow`: there the truth of Gouraud and Phong alone takes seconds
+KS = (1, 16, 256)
+
+
+# every k of KS in one call per method and arithmetic (a k per scanline: one compiled
+# program, not one a k); k = 4096 alone under `slow`: there the truth of Gouraud and Phong
+# alone takes seconds
 @pytest.mark.parametrize("dtype", DTYPES)
-@pytest.mark.parametrize("k", [1, 16, 256, pytest.param(4096, marks=pytest.mark.slow)])
-def test_closed_form_holds_on_unseen_corners(truth_cache, dtype, k):
+@pytest.mark.parametrize("ks", [KS, pytest.param((4096,), marks=pytest.mark.slow)], ids=["k1-16-256", "k4096"])
+def test_closed_form_holds_on_unseen_corners(truth_cache, dtype, ks):
     na, nb, light, _ = DESIGNS["corners"](dtype)
     theta = rounded_theta(na, nb, dtype)
+    s = len(theta)
+    kk = np.repeat(np.asarray(ks, np.int64), s)
     failures = []
+
+    def shaded(name, backend, k):
+        """(computed, bound) at k; None where the method refused a non-finite value, whose
+        bound must then say so too (not finite, or past 1)."""
+        bound = METHODS[name].bound(dtype, k, theta, backend=backend)
+        try:
+            got = shade(name, na, nb, light, k, dtype=dtype, backend=backend).astype(np.float64)
+        except ValueError as exc:         # a diverging recurrence says so: its bound must too
+            assert "non-finite" in str(exc)
+            assert not np.isfinite(bound).all() or (bound > 1).any(), (name, backend, k)
+            return None
+        return got, bound
+
     for name, m in METHODS.items():
-        exact = exact_curve(truth_cache, name, dtype, k, "corners")
         for backend in BACKENDS:
-            bound = m.bound(dtype, k, theta, backend=backend)
             try:
-                got = shade(name, na, nb, light, k, dtype=dtype, backend=backend).astype(np.float64)
-            except ValueError as exc:         # a diverging recurrence says so: its bound must too
-                assert "non-finite" in str(exc)
-                assert not np.isfinite(bound).all() or (bound > 1).any(), (name, backend)
-                continue
-            err = np.abs(got - exact).max(axis=-1)
-            if (err > bound).any():
-                i = int(np.argmax(err / bound))
-                failures.append(f"{name}/{backend}: scanline {i} theta={theta[i]:.3g} "
-                                f"err={err[i]:.3g} > bound {bound[i]:.3g}")
+                tiled = [np.tile(a, (len(ks), 1)) for a in (na, nb, light)]
+                got_all = shade(name, *tiled, kk, dtype=dtype, backend=backend).astype(np.float64)
+                runs = [(got_all[j * s:(j + 1) * s, :k + 1], m.bound(dtype, k, theta, backend=backend))
+                        for j, k in enumerate(ks)]
+            except ValueError:            # some k diverged: each k on its own, as the refusal says
+                runs = [shaded(name, backend, k) for k in ks]
+            for k, run in zip(ks, runs):
+                if run is None:
+                    continue
+                got, bound = run
+                err = np.abs(got - exact_curve(truth_cache, name, dtype, k, "corners")).max(axis=-1)
+                if (err > bound).any():
+                    i = int(np.argmax(err / bound))
+                    failures.append(f"{name}/{backend} k={k}: scanline {i} theta={theta[i]:.3g} "
+                                    f"err={err[i]:.3g} > bound {bound[i]:.3g}")
     assert not failures, "\n".join(failures)
 
 
