@@ -86,6 +86,8 @@ def warn_if_unusable(method, batch, fmt, backend, setup, eps, rows=None, stackle
     from .methods import _bound
 
     m = methods.resolve(method)
+    if batch.size == 0:                # no scanline: nothing to warn about
+        return
     kk = np.broadcast_to(np.asarray(batch.k), (batch.size,))
     kmax = int(kk.max())
     if not _checked(m.name, fmt, backend, setup, eps, kmax):

@@ -141,3 +141,39 @@ def test_nothing_comes_back_as_nan():
         assert "non-finite" in str(exc) and "scanline" in str(exc)
     else:
         assert np.isfinite(out.astype(np.float64)).all()
+
+
+@pytest.mark.parametrize("backend", ["jax", "numpy"])
+@pytest.mark.parametrize("dtype", ["float16", "float32", "float64"])
+def test_an_empty_batch_gives_empty_results(backend, dtype):
+    # no scanline: an empty result of the batch's shape, in the format, as numpy would
+    # give; not an error from inside (the usability check's max over no k once raised)
+    from accuracy import FORMATS, analysis
+
+    z = np.zeros((2, 0, 3))
+    got = shade("demoivre", z, z, L, 8, dtype=dtype, backend=backend)
+    assert got.shape == (2, 0, 9) and got.dtype == FORMATS[dtype].np_dtype
+    spec = __import__("accuracy").shade_terms("slerp", z, z, L, 8, dtype=dtype, backend=backend,
+                                              view=[0.0, 0.0, 1.0], shininess=4.0).specular
+    assert spec.shape == (2, 0, 9)
+    assert truth.shade("slerp", z, z, L, 8, dtype=dtype).shape == (2, 0, 9)
+    assert analysis.bound("slerp", z, z, L, 8, dtype=dtype, backend=backend).shape == (2, 0, 9)
+    # a point light over no span, with and without depths
+    from accuracy import PointLight
+
+    zs = np.zeros((2, 0))
+    for pl in (PointLight(z + [0.0, 0.0, 2.0], z, z + [1.0, 0.0, 0.0]),
+               PointLight(z + [0.0, 0.0, 2.0], z, z + [1.0, 0.0, 0.0], za=zs + 1, zb=zs + 2)):
+        assert shade("slerp", z, z, pl, 8, dtype=dtype, backend=backend).shape == (2, 0, 9)
+
+
+def test_the_bound_takes_shades_arguments_and_refuses_the_specular_term():
+    from accuracy import analysis
+
+    with pytest.raises(ValueError, match="view, shininess: the bound covers the diffuse term only"):
+        analysis.bound("slerp", NA, NB, L, 8, view=[0.0, 0.0, 1.0], shininess=4.0)
+    with pytest.raises(ValueError, match="diffuse term only"):
+        analysis.attribute("slerp", NA, NB, L, 8, view=[0.0, 0.0, 1.0], shininess=4.0)
+    # view=None, as shade's default, is the diffuse bound
+    np.testing.assert_array_equal(analysis.bound("slerp", NA, NB, L, 8, view=None, shininess=None),
+                                  analysis.bound("slerp", NA, NB, L, 8))

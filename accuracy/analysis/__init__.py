@@ -78,12 +78,13 @@ ENGINES = ("numpy", "jit")
 
 
 def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos", eps=0.0,
-          fallback="constant", normalize=True, by_operation=False, light_method=None, engine="numpy",
-          _only=None):
+          fallback="constant", view=None, shininess=None, normalize=True, by_operation=False,
+          light_method=None, engine="numpy", _only=None):
     """Per-sample bound on |computed - exact| for ``accuracy.shade`` with these arguments.
 
     Shape (..., k+1) as ``shade``'s result (zero past a scanline's own k when k is an
-    array), float64. Diffuse only (no ``view``): the specular power is not analysed yet.
+    array), float64. Diffuse only: ``view`` and ``shininess`` are taken as ``shade`` takes
+    them, and a ``view`` is refused (the specular power is not analysed yet).
     ``by_operation=True`` returns ``attribute(...)`` instead: the bound and its shares by
     the operation they come from (``accuracy.analysis.attribution``).
 
@@ -102,6 +103,9 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     """
     if engine not in ENGINES:
         raise ValueError(f"engine: unknown engine {engine!r}; valid: {', '.join(ENGINES)}")
+    if view is not None or shininess is not None:
+        raise ValueError("view, shininess: the bound covers the diffuse term only; the Blinn specular "
+                         "term max(0, H.N)^shininess is not analysed yet")
     from ..point_light.geometry import PointLight
     if isinstance(light, PointLight) or light_method is not None:
         from . import point_light as _pl       # a point light: L varies per pixel

@@ -106,7 +106,8 @@ def _scale_common(arrs, fmt):
     """Scale the arrays of each scanline by one power of two so that their largest
     magnitude lies in [0.5, 1): exact, and it keeps squares from over- or underflowing."""
     wide = [np.asarray(a, np.float64) for a in arrs]
-    big = np.max(np.stack([np.abs(a).reshape(a.shape[0], -1).max(axis=-1) for a in wide]), axis=0)
+    # each scanline's largest magnitude (0 for an empty batch's no scanline, or a zero row)
+    big = np.max(np.stack([np.abs(a).max(axis=tuple(range(1, a.ndim)), initial=0.0) for a in wide]), axis=0)
     _, e = np.frexp(big)
     return [np.ldexp(a, -e.reshape((-1,) + (1,) * (a.ndim - 1))).astype(fmt.np_dtype) for a in wide]
 
