@@ -34,8 +34,9 @@ import numpy as np
 from . import backends, inputs
 from .dtypes import Format, resolve as resolve_dtype
 
-BAD_INPUT, HOST_SCALE, OPPOSITE, SUSPECT = 1, 2, 4, 8      # ISSUES: bits of a scanline's byte
-ISSUES = {"bad_input": BAD_INPUT, "host_scale": HOST_SCALE, "opposite": OPPOSITE, "suspect": SUSPECT}
+BAD_INPUT, HOST_SCALE, OPPOSITE, SUSPECT, NEAR_OPPOSITE = 1, 2, 4, 8, 16   # ISSUES: bits of a scanline's byte
+ISSUES = {"bad_input": BAD_INPUT, "host_scale": HOST_SCALE, "opposite": OPPOSITE, "suspect": SUSPECT,
+          "near_opposite": NEAR_OPPOSITE}
 
 
 def scale_bits(v, fmt: Format, scale: bool):
@@ -104,6 +105,8 @@ def prologue(dtype: str, normalize: bool):
         na, nb, light = (d[0] for d in done[:3])
         c = _cosine(na, nb, fmt)
         issue = issue | jnp.where((c >= lo) & (c <= hi), 0, SUSPECT).astype(jnp.uint8)
+        # candidates for exactly opposite normals (NaN too), decided exactly on the host
+        issue = issue | jnp.where(c > inputs.NEAR_OPPOSITE_COSINE, 0, NEAR_OPPOSITE).astype(jnp.uint8)
         return na, nb, light, None if view is None else done[3][0], jnp.broadcast_to(k, na.shape[:1]), issue
 
     return jax.jit(run)
@@ -130,8 +133,7 @@ def epilogue(steps: int, per_scanline_k: bool, bits: int):
 
 
 def refuse_opposite(i, batch, fmt):
-    raise ValueError(f"na, nb: opposite normals at {inputs.where_in_batch(i, batch.shape)} "
-                     f"(in {fmt.name}): slerp is undefined")
+    inputs.refuse_opposite(i, batch.shape, fmt)
 
 
 def refuse_non_finite(bad, method, backend, batch, fmt):
@@ -159,7 +161,9 @@ def run(cfg, batch, eps, shininess, fmt, method, prefilter):
     if issue.any():
         if (issue & (BAD_INPUT | HOST_SCALE)).any():
             return None
-        opposite = np.flatnonzero(issue & OPPOSITE)
+        near = np.flatnonzero(issue & NEAR_OPPOSITE)
+        exact = inputs.opposite_normals(batch.na, batch.nb, near) if near.size else near
+        opposite = np.union1d(np.flatnonzero(issue & OPPOSITE), exact)
         if opposite.size:
             refuse_opposite(int(opposite[0]), batch, fmt)
     sums = np.asarray(sums)

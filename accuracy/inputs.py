@@ -24,6 +24,46 @@ def where_in_batch(flat_index: int, batch_shape: tuple) -> str:
     return f"scanline {int(idx[0])}" if len(idx) == 1 else f"scanline {tuple(int(i) for i in idx)}"
 
 
+# a computed cos(theta) above this is no candidate for exactly opposite normals: an exactly
+# opposite pair's cosine, computed in float32 or float64 from vectors whose squares neither
+# overflow nor underflow, is within a few dozen u of -1 (far below -1 + 2^-10)
+NEAR_OPPOSITE_COSINE = -1.0 + 2.0 ** -10
+
+
+def opposite_normals(na, nb, rows=None) -> np.ndarray:
+    """The rows (indices into (S, 3) ``na``, ``nb``, the rounded normals; of ``rows`` only,
+    where given: the candidates another test found) whose normals are exactly opposite:
+    na x nb = 0 and na . nb < 0, decided exactly on the rounded values (``fractions``), as
+    ``accuracy.truth`` decides it. Where they are, slerp is undefined, whatever the format's
+    normalization makes of them (vectors of different lengths, normalized with their own
+    roundings, need not come out exact negatives: their computed sin(theta) is then a
+    rounding's worth, not 0, and the method would shade a tangent of rounding noise)."""
+    from fractions import Fraction
+
+    a, b = np.asarray(na, np.float64), np.asarray(nb, np.float64)   # exact: a wider format
+    if rows is None:
+        # candidates: a computed cosine near -1 (each vector scaled by its largest magnitude,
+        # so that no square overflows or vanishes)
+        with np.errstate(all="ignore"):
+            sa = a / np.abs(a).max(axis=-1, keepdims=True, initial=0.0)
+            sb = b / np.abs(b).max(axis=-1, keepdims=True, initial=0.0)
+            a0, a1, a2, b0, b1, b2 = sa[:, 0], sa[:, 1], sa[:, 2], sb[:, 0], sb[:, 1], sb[:, 2]
+            c = (a0 * b0 + a1 * b1 + a2 * b2) / np.sqrt((a0 * a0 + a1 * a1 + a2 * a2) * (b0 * b0 + b1 * b1 + b2 * b2))
+        rows = np.flatnonzero(~(c > NEAR_OPPOSITE_COSINE))          # NaN included: decided exactly
+    out = []
+    for i in np.asarray(rows, np.int64):
+        x, y = [Fraction(float(v)) for v in a[i]], [Fraction(float(v)) for v in b[i]]
+        cross = (x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0])
+        if all(v == 0 for v in cross) and sum(p * q for p, q in zip(x, y)) < 0:
+            out.append(int(i))
+    return np.asarray(out, np.int64)
+
+
+def refuse_opposite(i, batch_shape, fmt: Format):
+    raise ValueError(f"na, nb: opposite normals at {where_in_batch(i, batch_shape)} "
+                     f"(in {fmt.name}): slerp is undefined")
+
+
 def check_specular(view, shininess):
     """The Blinn term's options: ``view`` and ``shininess`` together or neither, shininess a
     finite number > 0. Returns shininess as a float (None without the term); the view
@@ -137,9 +177,10 @@ def prepare(na, nb, light, k, view, fmt: Format, check_values: bool = True) -> B
     """Check every argument, broadcast, round to the format and flatten.
 
     ``check_values=False`` leaves out the checks of the rounded values (finite, not the
-    zero vector) for a caller that makes them itself (``checked``: in the compiled
-    program) and calls again with them where they fail; the rest is checked as before,
-    and the vectors are rounded before they are broadcast (the same values).
+    zero vector, normals not exactly opposite: ``opposite_normals``) for a caller that
+    makes them itself (``checked``: in the compiled program) and calls again with them
+    where they fail; the rest is checked as before, and the vectors are rounded before
+    they are broadcast (the same values).
     """
     k_given, k = k, check_k(k)
     vecs = {"na": na, "nb": nb, "light": light}
@@ -162,6 +203,10 @@ def prepare(na, nb, light, k, view, fmt: Format, check_values: bool = True) -> B
                 flat[name] = np.broadcast_to(a.astype(fmt.np_dtype), batch + (3,)).reshape(-1, 3)
     if np.ndim(k):
         k = np.broadcast_to(k, batch).reshape(-1)
+    if check_values:
+        opposite = opposite_normals(flat["na"], flat["nb"])
+        if opposite.size:
+            refuse_opposite(int(opposite[0]), batch, fmt)
     if view is not None:
         v = flat["view"].astype(np.float64)
         l = flat["light"].astype(np.float64)

@@ -70,6 +70,45 @@ def test_opposite_normals(method, backend):
         truth.shade(method, na, nb, light, 8)
 
 
+@pytest.mark.parametrize("dtype", ["float16", "bfloat16", "float32", "float64"])
+def test_opposite_normals_of_other_lengths_are_refused_as_the_truth_refuses_them(dtype):
+    # (1, 2, 3) and -3 (1, 2, 3): exactly opposite, but each normalized in the format with its
+    # own roundings, they need not come out exact negatives; their computed sin(theta) was
+    # a rounding's worth and slerp shaded a tangent of rounding noise (float32: I = -1.25)
+    from accuracy import PointLight, analysis
+
+    na, nb, light = batch()
+    nb[3] = [-3.0, -6.0, -9.0]
+    na[3] = [1.0, 2.0, 3.0]
+    for method in ("slerp", "demoivre", "gouraud"):
+        for backend in ("jax", "numpy"):
+            with pytest.raises(ValueError, match=r"na, nb: opposite normals at scanline 3"):
+                shade(method, na, nb, light, 4, dtype=dtype, backend=backend)
+            with pytest.raises(ValueError, match=r"na, nb: opposite normals at scanline 3"):
+                analysis.bound(method, na, nb, light, 4, dtype=dtype, backend=backend)
+        with pytest.raises(ValueError, match="opposite normals at scanline 3"):
+            truth.shade(method, na, nb, light, 4, dtype=dtype)
+    pl = PointLight([0.0, 0.0, 3.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"na, nb: opposite normals at scanline 3"):
+        shade("slerp", na, nb, pl, 4, dtype=dtype)
+    # nearly opposite is not opposite: a perpendicular part that survives the rounding
+    nb[3] = [-3.0, -6.0, -8.0]
+    got = shade("slerp", na, nb, light, 4, dtype=dtype)
+    assert np.isfinite(got.astype(np.float64)).all()
+
+
+def test_opposite_normals_are_decided_exactly():
+    from accuracy.inputs import opposite_normals
+
+    a = np.array([[1.0, 2.0, 3.0], [1.0, 2.0, 3.0], [1e-300, 0.0, 0.0], [1.0, 1.0, 0.0], [1e300, 3e300, 0.0]])
+    b = np.array([[-3.0, -6.0, -9.0], [-3.0, -6.0, -9.0 + 2.0 ** -49], [-5e-324, 0.0, 0.0], [1.0, 1.0, 0.0],
+                  [-1.0, -3.0, 0.0]])
+    # a cosine within float64's rounding of -1 that is not -1 (row 1) is no opposite pair;
+    # parallel (row 3) is not opposite; subnormal and huge magnitudes are decided exactly
+    np.testing.assert_array_equal(opposite_normals(a, b), [0, 2, 4])
+    np.testing.assert_array_equal(opposite_normals(a, b, rows=[1, 2]), [2])
+
+
 def test_batch_index_is_multidimensional():
     na = np.tile(NA, (2, 3, 1))
     na[1, 2, 0] = np.nan

@@ -126,6 +126,9 @@ def prepare(na, nb, light, k, fmt) -> Prepared:
     flat = {n: inputs.round_to(n, np.broadcast_to(a, batch + (3,)), fmt).reshape(-1, 3) for n, a in arrs.items()}
     if np.ndim(k):
         k = np.broadcast_to(k, batch).reshape(-1)
+    opposite = inputs.opposite_normals(flat["na"], flat["nb"])      # exactly, as the truth decides
+    if opposite.size:
+        inputs.refuse_opposite(int(opposite[0]), batch, fmt)
     return Prepared(batch, flat["na"], flat["nb"], geometry.prepare(light, batch, fmt), k)
 
 
