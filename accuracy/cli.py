@@ -226,7 +226,27 @@ def build_parser():
     return p
 
 
+VECTOR_OPTIONS = ("--na", "--nb", "--light", "--view")
+
+
+def _join_negative_vectors(argv: list) -> list:
+    """``--nb -3,-6,-9`` as ``--nb=-3,-6,-9``: argparse reads a value that starts with '-'
+    and is not a plain negative number as an option ("expected one argument")."""
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else None
+        if tok in VECTOR_OPTIONS and nxt is not None and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] in ".,"):
+            out.append(f"{tok}={nxt}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
 def main(argv=None) -> int:
+    argv = _join_negative_vectors(list(sys.argv[1:] if argv is None else argv))
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

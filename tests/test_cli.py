@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 import pytest
 
 from accuracy import METHODS
@@ -163,3 +164,18 @@ def test_shade_takes_a_family_name_and_refuses_a_bad_parameter_by_name(capsys):
         err = capsys.readouterr().err
         assert "--method" in err and (("angular:N needs an integer N >= 2" in err) if ":" in bad
                                       else "unknown method 'nope'" in err and "angular:N" in err)
+
+
+def test_shade_takes_vectors_that_start_with_a_minus(capsys):
+    # argparse reads "-3,-6,-9" after --nb as an option of its own; the CLI joins it
+    assert main(["shade", "--method", "slerp", "--na", "-1,0,0", "--nb", "0,-1,0", "--light", "-.6,0,-.8",
+                 "--k", "2", "--dtype", "float64", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    want = main(["shade", "--method", "slerp", "--na=-1,0,0", "--nb=0,-1,0", "--light=-.6,0,-.8",
+                 "--k", "2", "--dtype", "float64", "--json"])
+    assert want == 0 and json.loads(capsys.readouterr().out) == rec
+    np.testing.assert_allclose(rec["intensity"], [0.6, 0.6 / np.sqrt(2), 0.0], atol=1e-15)
+    # and what it then finds is refused by name: (1, 2, 3) against -3 (1, 2, 3)
+    assert main(["shade", "--method", "slerp", "--na", "1,2,3", "--nb", "-3,-6,-9", "--light", "0,0.6,0.8",
+                 "--k", "4"]) == 2
+    assert "na, nb: opposite normals" in capsys.readouterr().err
