@@ -235,9 +235,14 @@ def shade_terms(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=
     fmt = resolve_dtype(dtype)
     choice = setup_mod.parse(setup)
     inputs.check_specular(view, shininess)
-    eps = float(eps)
+    try:
+        eps = float(eps)
+    except (TypeError, ValueError):
+        raise ValueError(f"eps: must be a number >= 0, got {eps!r}") from None
     if not np.isfinite(eps) or eps < 0:
         raise ValueError(f"eps: must be finite and >= 0, got {eps}")
+    if prec is not None and (isinstance(prec, (bool, np.bool_)) or not isinstance(prec, (int, np.integer))):
+        raise ValueError(f"prec: must be an integer number of bits, got {prec!r}")
     prec = default_precision(fmt) if prec is None else int(prec)
     if prec < 4 * fmt.precision:
         raise ValueError(f"prec: {prec} bits is under 4x {fmt.name}'s {fmt.precision}")

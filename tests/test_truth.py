@@ -39,6 +39,11 @@ def test_contexts_are_one_per_precision_and_thread_and_never_the_global_one():
 def test_prec_below_four_times_format_is_refused():
     with pytest.raises(ValueError, match="prec"):
         truth.shade("slerp", [0, 0, 1], [1, 0, 0], [0, 0.6, 0.8], 4, dtype="float64", prec=200)
+    for bad in ("x", 212.5, True):
+        with pytest.raises(ValueError, match="prec: must be an integer number of bits"):
+            truth.shade("slerp", [0, 0, 1], [1, 0, 0], [0, 0.6, 0.8], 4, prec=bad)
+    with pytest.raises(ValueError, match="eps: must be a number"):
+        truth.shade("slerp", [0, 0, 1], [1, 0, 0], [0, 0.6, 0.8], 4, eps="small")
 
 
 def test_slerp_matches_shoemakes_original_form():
