@@ -250,7 +250,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except ValueError as exc:
+    except (ValueError, OSError) as exc:     # bad input, or a path it cannot write (--out)
         print(f"accuracy {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

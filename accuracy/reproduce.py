@@ -106,6 +106,8 @@ def run(out=None, *, full=False, seed=0, quiet=False, log=print) -> dict:
     from .figures import figure1 as fig1, report, torus as fig2
 
     out = out_root(out)
+    for sub in ("results", "figures", "paper"):     # a path it cannot write fails now, not after the work
+        (out / sub).mkdir(parents=True, exist_ok=True)
     progress = _progress(quiet)
     seconds, tables = {}, []
     fig1_exp, torus_exp = experiment("figure1"), experiment("torus")

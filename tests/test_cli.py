@@ -179,3 +179,13 @@ def test_shade_takes_vectors_that_start_with_a_minus(capsys):
     assert main(["shade", "--method", "slerp", "--na", "1,2,3", "--nb", "-3,-6,-9", "--light", "0,0.6,0.8",
                  "--k", "4"]) == 2
     assert "na, nb: opposite normals" in capsys.readouterr().err
+
+
+def test_sweep_and_reproduce_refuse_bad_arguments_by_name(capsys, tmp_path):
+    assert main(["sweep", "drift", "--out", str(tmp_path), "--select", "colour=red"]) == 2
+    assert "select: drift has no axis 'colour'; its axes: arithmetic, block, dtype" in capsys.readouterr().err
+    # an --out it cannot write: a clear error before any work, not a traceback after it
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["reproduce", "--out", str(blocker / "sub"), "--quiet"]) == 2
+    assert "accuracy reproduce: error:" in capsys.readouterr().err

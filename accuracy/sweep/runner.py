@@ -193,6 +193,11 @@ def run(study: str, out, *, quick: bool = False, scheduler: str | None = None, w
     git = provenance.git_state()        # the code this sweep runs: a chunk written later names it still
     chunks = mod.grid(quick).chunks()
     if select:
+        axes = sorted({a for c in chunks for a in c.params})
+        unknown = sorted(set(select) - set(axes))
+        if unknown:
+            raise ValueError(f"select: {study} has no axis {', '.join(map(repr, unknown))}; "
+                             f"its axes: {', '.join(axes)}")
         chunks = [c for c in chunks if selected(c, select)]
         if not chunks:
             raise ValueError(f"select: no chunk of {study} matches {select}")
