@@ -86,10 +86,10 @@ def warn_if_unusable(method, batch, fmt, backend, setup, eps, rows=None, stackle
     from .methods import _bound
 
     m = methods.resolve(method)
-    if batch.size == 0:                # no scanline: nothing to warn about
+    if batch.size == 0 or (rows is not None and len(rows) == 0):   # no scanline, or no suspect
         return
     kk = np.broadcast_to(np.asarray(batch.k), (batch.size,))
-    kmax = int(kk.max())
+    kmax = int(batch.k) if np.ndim(batch.k) == 0 else int(kk.max())
     if not _checked(m.name, fmt, backend, setup, eps, kmax):
         return
     usable = usable_cosines(m.name, fmt.name, backend, setup, kmax)
