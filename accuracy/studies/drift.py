@@ -50,7 +50,7 @@ BOUND_GROUPS = {"per-step": is_per_step, "constants": lambda label: not is_per_s
 
 def grid(quick: bool = False) -> Grid:
     if quick:
-        kgroups, dtypes, n, seeds = [[16, 64, 256, 1024]], ["float32", "float16"], 8, [0]
+        kgroups, dtypes, n, seeds = [[16, 64, 256, 1024, 4096]], ["float32", "float16"], 8, [0]
     else:
         ks = [16 * 2 ** j for j in range(13)]              # 16 .. 65536
         kgroups = [ks[:7], ks[7:9], ks[9:10], ks[10:11], ks[11:12], ks[12:]]
