@@ -103,10 +103,19 @@ def prologue(dtype: str, normalize: bool):
         done = [scale_bits(v, fmt, normalize) for v in vecs]
         issue = functools.reduce(jnp.bitwise_or, [d[1] for d in done])
         na, nb, light = (d[0] for d in done[:3])
-        c = _cosine(na, nb, fmt)
-        issue = issue | jnp.where((c >= lo) & (c <= hi), 0, SUSPECT).astype(jnp.uint8)
+        if normalize:
+            sa, sb, unscaled = na, nb, None
+        else:       # the cosine of scaled copies: unscaled, a square may overflow or vanish
+            (sa, ia), (sb, ib) = scale_bits(vecs[0], fmt, True), scale_bits(vecs[1], fmt, True)
+            unscaled = ((ia | ib) & HOST_SCALE) != 0      # a subnormal: the copy is not scaled
+        c = _cosine(sa, sb, fmt)
+        near = ~(c > inputs.NEAR_OPPOSITE_COSINE["float64" if fmt.name == "float64" else "float32"])
+        ok = (c >= lo) & (c <= hi)
+        if unscaled is not None:
+            near, ok = near | unscaled, ok & ~unscaled
+        issue = issue | jnp.where(ok, 0, SUSPECT).astype(jnp.uint8)
         # candidates for exactly opposite normals (NaN too), decided exactly on the host
-        issue = issue | jnp.where(c > inputs.NEAR_OPPOSITE_COSINE, 0, NEAR_OPPOSITE).astype(jnp.uint8)
+        issue = issue | jnp.where(near, NEAR_OPPOSITE, 0).astype(jnp.uint8)
         return na, nb, light, None if view is None else done[3][0], jnp.broadcast_to(k, na.shape[:1]), issue
 
     return jax.jit(run)
@@ -130,10 +139,6 @@ def epilogue(steps: int, per_scanline_k: bool, bits: int):
         return out if per_scanline_k else None, issue, sums
 
     return jax.jit(run)
-
-
-def refuse_opposite(i, batch, fmt):
-    inputs.refuse_opposite(i, batch.shape, fmt)
 
 
 def refuse_non_finite(bad, method, backend, batch, fmt):
@@ -161,11 +166,8 @@ def run(cfg, batch, eps, shininess, fmt, method, prefilter):
     if issue.any():
         if (issue & (BAD_INPUT | HOST_SCALE)).any():
             return None
-        near = np.flatnonzero(issue & NEAR_OPPOSITE)
-        exact = inputs.opposite_normals(batch.na, batch.nb, near) if near.size else near
-        opposite = np.union1d(np.flatnonzero(issue & OPPOSITE), exact)
-        if opposite.size:
-            refuse_opposite(int(opposite[0]), batch, fmt)
+        inputs.check_opposite(batch.na, batch.nb, fmt, batch.shape, computed=(issue & OPPOSITE) != 0,
+                              candidates=np.flatnonzero(issue & NEAR_OPPOSITE), backend=cfg.backend)
     sums = np.asarray(sums)
     if not np.isfinite(sums).all():       # some row holds a non-finite value, or its sum overflowed
         rows = out.reshape(-1, out.shape[-1])

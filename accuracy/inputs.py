@@ -24,44 +24,71 @@ def where_in_batch(flat_index: int, batch_shape: tuple) -> str:
     return f"scanline {int(idx[0])}" if len(idx) == 1 else f"scanline {tuple(int(i) for i in idx)}"
 
 
-# a computed cos(theta) above this is no candidate for exactly opposite normals: an exactly
-# opposite pair's cosine, computed in float32 or float64 from vectors whose squares neither
-# overflow nor underflow, is within a few dozen u of -1 (far below -1 + 2^-10)
-NEAR_OPPOSITE_COSINE = -1.0 + 2.0 ** -10
+# a computed cos(theta) above these is no candidate for exactly opposite normals: an exactly
+# opposite pair's cosine, computed from vectors scaled into [0.5, 1) (no square overflows or
+# vanishes), is within a few dozen roundings of -1 in the type it is computed in
+NEAR_OPPOSITE_COSINE = {"float32": -1.0 + 2.0 ** -14, "float64": -1.0 + 2.0 ** -40}
 
 
-def opposite_normals(na, nb, rows=None) -> np.ndarray:
-    """The rows (indices into (S, 3) ``na``, ``nb``, the rounded normals; of ``rows`` only,
-    where given: the candidates another test found) whose normals are exactly opposite:
-    na x nb = 0 and na . nb < 0, decided exactly on the rounded values (``fractions``), as
-    ``accuracy.truth`` decides it. Where they are, slerp is undefined, whatever the format's
-    normalization makes of them (vectors of different lengths, normalized with their own
-    roundings, need not come out exact negatives: their computed sin(theta) is then a
-    rounding's worth, not 0, and the method would shade a tangent of rounding noise)."""
+def opposite_normals(na, nb, fmt: Format, rows=None) -> np.ndarray:
+    """The rows (indices into (S, 3) ``na``, ``nb``, the normals rounded to ``fmt``; of
+    ``rows`` only, where given: candidates another test found) whose normals are exactly
+    opposite: na x nb = 0 and na . nb < 0, decided exactly on the rounded values, as
+    ``accuracy.truth`` decides it. Slerp is undefined there, whatever the format's
+    normalization makes of them: two opposite vectors of different lengths, each normalized
+    with its own roundings, need not come out exact negatives, and the method would shade a
+    tangent of rounding noise.
+
+    Exactly: in float64 for the formats of 26 bits or fewer, where a product of two
+    components is exact (and a difference of two exact values is 0 only if they are equal;
+    the three products of a parallel pair share one sign, so the dot product's is exact
+    too); for float64, with fractions on the rows whose cosine is within 2^-40 of -1."""
+    a, b = np.asarray(na, np.float64), np.asarray(nb, np.float64)   # exact: a wider type
+    idx = np.arange(len(a)) if rows is None else np.asarray(rows, np.int64)
+    a, b = a[idx], b[idx]
+    if fmt.precision <= 26:
+        a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
+        opp = ((a1 * b2 == a2 * b1) & (a2 * b0 == a0 * b2) & (a0 * b1 == a1 * b0)
+               & (a0 * b0 + a1 * b1 + a2 * b2 < 0))
+        return idx[opp]
     from fractions import Fraction
 
-    a, b = np.asarray(na, np.float64), np.asarray(nb, np.float64)   # exact: a wider format
-    if rows is None:
-        # candidates: a computed cosine near -1 (each vector scaled by its largest magnitude,
-        # so that no square overflows or vanishes)
-        with np.errstate(all="ignore"):
-            sa = a / np.abs(a).max(axis=-1, keepdims=True, initial=0.0)
-            sb = b / np.abs(b).max(axis=-1, keepdims=True, initial=0.0)
-            a0, a1, a2, b0, b1, b2 = sa[:, 0], sa[:, 1], sa[:, 2], sb[:, 0], sb[:, 1], sb[:, 2]
-            c = (a0 * b0 + a1 * b1 + a2 * b2) / np.sqrt((a0 * a0 + a1 * a1 + a2 * a2) * (b0 * b0 + b1 * b1 + b2 * b2))
-        rows = np.flatnonzero(~(c > NEAR_OPPOSITE_COSINE))          # NaN included: decided exactly
+    with np.errstate(all="ignore"):       # each vector scaled by its largest magnitude
+        sa = a / np.abs(a).max(axis=-1, keepdims=True, initial=0.0)
+        sb = b / np.abs(b).max(axis=-1, keepdims=True, initial=0.0)
+        c = (sa * sb).sum(-1) / np.sqrt((sa * sa).sum(-1) * (sb * sb).sum(-1))
     out = []
-    for i in np.asarray(rows, np.int64):
-        x, y = [Fraction(float(v)) for v in a[i]], [Fraction(float(v)) for v in b[i]]
+    for j in np.flatnonzero(~(c > NEAR_OPPOSITE_COSINE["float64"])):   # NaN included
+        x, y = [Fraction(float(v)) for v in a[j]], [Fraction(float(v)) for v in b[j]]
         cross = (x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0])
         if all(v == 0 for v in cross) and sum(p * q for p, q in zip(x, y)) < 0:
-            out.append(int(i))
+            out.append(int(idx[j]))
     return np.asarray(out, np.int64)
 
 
 def refuse_opposite(i, batch_shape, fmt: Format):
     raise ValueError(f"na, nb: opposite normals at {where_in_batch(i, batch_shape)} "
                      f"(in {fmt.name}): slerp is undefined")
+
+
+def check_opposite(na, nb, fmt: Format, batch_shape, *, computed=None, candidates=None, backend=""):
+    """Refuse opposite normals, the first scanline first: exactly opposite ones
+    (``opposite_normals``, of ``candidates`` where given), and, with ``computed`` (bool
+    (S,): the pipeline's own flag, computed sin(theta) = 0 with cos(theta) < 0), those the
+    format's arithmetic made exact negatives though they are not opposite exactly - their
+    exact value is defined, but the method's tangent is 0/0 - each with its own message."""
+    exact = opposite_normals(na, nb, fmt, candidates)
+    made = np.flatnonzero(computed) if computed is not None else exact[:0]
+    rows = np.union1d(exact, made)
+    if not rows.size:
+        return
+    i = int(rows[0])
+    if i in set(exact.tolist()):
+        refuse_opposite(i, batch_shape, fmt)
+    raise ValueError(f"na, nb: nearly opposite normals at {where_in_batch(i, batch_shape)}: in {fmt.name}"
+                     f"{f' ({backend})' if backend else ''} their normalizations come out exact negatives "
+                     "(computed sin(theta) = 0: the method's tangent is 0/0), though they are not opposite "
+                     "exactly (their exact value is defined)")
 
 
 def check_specular(view, shininess):
@@ -204,9 +231,7 @@ def prepare(na, nb, light, k, view, fmt: Format, check_values: bool = True) -> B
     if np.ndim(k):
         k = np.broadcast_to(k, batch).reshape(-1)
     if check_values:
-        opposite = opposite_normals(flat["na"], flat["nb"])
-        if opposite.size:
-            refuse_opposite(int(opposite[0]), batch, fmt)
+        check_opposite(flat["na"], flat["nb"], fmt, batch)
     if view is not None:
         v = flat["view"].astype(np.float64)
         l = flat["light"].astype(np.float64)

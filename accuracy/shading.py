@@ -165,8 +165,8 @@ def _run(cfg: Config, batch: inputs.Batch, eps, shininess, fmt: Format, flags_on
 def _checked_on_host(cfg: Config, batch: inputs.Batch, eps, shininess, fmt: Format, method):
     """The values (C, S, steps+1) with ``checked``'s checks made on the host."""
     out, flags = _run(cfg, batch, eps, shininess, fmt)
-    if flags[0].any():
-        checked.refuse_opposite(int(np.flatnonzero(flags[0])[0]), batch, fmt)
+    if flags[0].any():         # (the exactly opposite ones were refused with the inputs)
+        inputs.check_opposite(batch.na, batch.nb, fmt, batch.shape, computed=flags[0], backend=cfg.backend)
     if np.ndim(batch.k):
         out = np.where(np.arange(batch.steps + 1) <= batch.k[:, None], out, 0).astype(out.dtype)
     bad = ~np.isfinite(out).all(axis=-1)      # isfinite on the format itself (ml_dtypes has it)

@@ -98,6 +98,7 @@ def test_opposite_normals_of_other_lengths_are_refused_as_the_truth_refuses_them
 
 
 def test_opposite_normals_are_decided_exactly():
+    from accuracy import FORMATS
     from accuracy.inputs import opposite_normals
 
     a = np.array([[1.0, 2.0, 3.0], [1.0, 2.0, 3.0], [1e-300, 0.0, 0.0], [1.0, 1.0, 0.0], [1e300, 3e300, 0.0]])
@@ -105,8 +106,44 @@ def test_opposite_normals_are_decided_exactly():
                   [-1.0, -3.0, 0.0]])
     # a cosine within float64's rounding of -1 that is not -1 (row 1) is no opposite pair;
     # parallel (row 3) is not opposite; subnormal and huge magnitudes are decided exactly
-    np.testing.assert_array_equal(opposite_normals(a, b), [0, 2, 4])
-    np.testing.assert_array_equal(opposite_normals(a, b, rows=[1, 2]), [2])
+    f64, f32 = FORMATS["float64"], FORMATS["float32"]
+    np.testing.assert_array_equal(opposite_normals(a, b, f64), [0, 2, 4])
+    np.testing.assert_array_equal(opposite_normals(a, b, f64, rows=[1, 2]), [2])
+    # float32 values: products exact in float64, every row decided at once
+    a32 = np.array([[1.0, 2.0, 3.0], [1e-45, 0, 0], [3 * 2.0 ** 125, 2.0 ** 125, 0], [1.0, 2.0, 3.0]], np.float32)
+    b32 = np.array([[-3.0, -6.0, -9.0], [-1e-40, 0, 0], [-3 * 2.0 ** -140, -(2.0 ** -140), 0],
+                    [-3.0, -6.0, np.nextafter(np.float32(-9.0), np.float32(0))]], np.float32)
+    np.testing.assert_array_equal(opposite_normals(a32, b32, f32), [0, 1, 2])
+
+
+@pytest.mark.parametrize("backend", ["jax", "numpy"])
+@pytest.mark.parametrize("dtype", ["bfloat16", "float32", "float64"])
+def test_opposite_normals_taken_as_given_are_refused_too(backend, dtype):
+    # normalize=False: unscaled, the cosine's squares overflow (1e10 (1, 0, 0) against
+    # -3e10 (1, 0, 0) in float32: (a.a)(b.b) = inf, cosine -0): the candidates come from
+    # scaled copies; the method shaded 6e9 before
+    big = 1e80 if dtype == "float64" else 1e10
+    na, nb, light = batch()
+    na[2], nb[2] = [big, 0.0, 0.0], [-3 * big, 0.0, 0.0]
+    with pytest.raises(ValueError, match=r"na, nb: opposite normals at scanline 2"):
+        shade("slerp", na, nb, light, 4, dtype=dtype, backend=backend, normalize=False)
+
+
+def test_normals_the_format_makes_exact_negatives_are_refused_by_their_own_name():
+    # one ulp off opposite: not opposite exactly (the truth is defined), but normalized in
+    # float16 they come out exact negatives, and the method's tangent is 0/0
+    na = np.array([0.2942, 0.02843, 0.5469])
+    nb = -na.astype(np.float16).astype(np.float64)
+    nb[1] = float(np.nextafter(np.float16(nb[1]), np.float16(-1)))
+    assert np.isfinite(truth.shade("slerp", na, nb, L, 4, dtype="float16")).all()
+    for backend in ("jax", "numpy"):
+        try:
+            got = shade("slerp", na, nb, L, 4, dtype="float16", backend=backend)
+        except ValueError as exc:
+            assert "nearly opposite normals at the scanline: in float16" in str(exc), exc
+            assert "not opposite exactly" in str(exc)
+        else:
+            assert np.isfinite(got.astype(np.float64)).all()
 
 
 def test_batch_index_is_multidimensional():

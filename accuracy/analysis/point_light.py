@@ -105,6 +105,7 @@ def bound(method, na, nb, light, k, *, light_method="per-pixel", dtype="float32"
     label = setup_mod.parse(setup).label
     check_assumptions(backend)
     b = pipeline.prepare(na, nb, light, k, fmt)
+    inputs.check_opposite(b.na, b.nb, fmt, b.shape)        # exactly opposite: no exact value to bound
     cfg = pipeline.Config(m.name, light_method, label, fmt.name, backend, b.steps, bool(normalize),
                           b.light.za is not None)
     model = B.model(fmt, backend)

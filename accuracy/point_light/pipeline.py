@@ -126,9 +126,6 @@ def prepare(na, nb, light, k, fmt) -> Prepared:
     flat = {n: inputs.round_to(n, np.broadcast_to(a, batch + (3,)), fmt).reshape(-1, 3) for n, a in arrs.items()}
     if np.ndim(k):
         k = np.broadcast_to(k, batch).reshape(-1)
-    opposite = inputs.opposite_normals(flat["na"], flat["nb"])      # exactly, as the truth decides
-    if opposite.size:
-        inputs.refuse_opposite(int(opposite[0]), batch, fmt)
     return Prepared(batch, flat["na"], flat["nb"], geometry.prepare(light, batch, fmt), k)
 
 
@@ -244,10 +241,9 @@ def shade_terms(method, na, nb, light, k, *, light_method="per-pixel", dtype="fl
     spec = None
     if cfg.specular:
         out, spec = out[0], out[1]
-    if flags[0].any():
-        i = int(np.flatnonzero(flags[0])[0])
-        raise ValueError(f"na, nb: opposite normals at {inputs.where_in_batch(i, b.shape)} "
-                         f"(in {fmt.name}): slerp is undefined")
+    # after every check of the light and the view: exactly opposite normals (as the truth
+    # decides them) and those the format made exact negatives
+    inputs.check_opposite(b.na, b.nb, fmt, b.shape, computed=flags[0], backend=backend)
     if len(flags) > 1 and flags[1:].any():
         i = int(np.flatnonzero(flags[1:].any(axis=0))[0])
         raise ValueError(f"light.position: the light's directions from the span's ends are opposite at "
