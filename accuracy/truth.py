@@ -40,6 +40,7 @@ here too: ``form_of``, ``form_curve``, ``two_term``, ``kernel_curve``, ``MpArray
 from __future__ import annotations
 
 import dataclasses
+import numbers
 import threading
 from typing import NamedTuple
 
@@ -241,7 +242,7 @@ def shade_terms(method, na, nb, light, k, *, dtype="float32", setup="acos", eps=
         raise ValueError(f"eps: must be a number >= 0, got {eps!r}") from None
     if not np.isfinite(eps) or eps < 0:
         raise ValueError(f"eps: must be finite and >= 0, got {eps}")
-    if prec is not None and (isinstance(prec, (bool, np.bool_)) or not isinstance(prec, (int, np.integer))):
+    if prec is not None and (isinstance(prec, (bool, np.bool_)) or not isinstance(prec, numbers.Integral)):
         raise ValueError(f"prec: must be an integer number of bits, got {prec!r}")
     prec = default_precision(fmt) if prec is None else int(prec)
     if prec < 4 * fmt.precision:
