@@ -136,14 +136,17 @@ def test_normals_the_format_makes_exact_negatives_are_refused_by_their_own_name(
     nb = -na.astype(np.float16).astype(np.float64)
     nb[1] = float(np.nextafter(np.float16(nb[1]), np.float16(-1)))
     assert np.isfinite(truth.shade("slerp", na, nb, L, 4, dtype="float16")).all()
-    for backend in ("jax", "numpy"):
-        try:
-            got = shade("slerp", na, nb, L, 4, dtype="float16", backend=backend)
-        except ValueError as exc:
-            assert "nearly opposite normals at the scanline: in float16" in str(exc), exc
-            assert "not opposite exactly" in str(exc)
-        else:
-            assert np.isfinite(got.astype(np.float64)).all()
+    # numpy rounds every operation: its normalizations are exact negatives here
+    with pytest.raises(ValueError, match=r"nearly opposite normals at the scanline: in float16 \(numpy\).*"
+                                         r"not opposite exactly"):
+        shade("slerp", na, nb, L, 4, dtype="float16", backend="numpy")
+    # XLA's (float16 through float32) are not: a value, finite, for an angle a rounding from pi
+    try:
+        got = shade("slerp", na, nb, L, 4, dtype="float16", backend="jax")
+    except ValueError as exc:
+        assert "nearly opposite normals at the scanline: in float16 (jax)" in str(exc), exc
+    else:
+        assert np.isfinite(got.astype(np.float64)).all()
 
 
 def test_batch_index_is_multidimensional():
