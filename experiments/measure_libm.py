@@ -9,12 +9,21 @@ worst cases and the bound an analysis should use (``declared_ulps``,
 ``declared_abs_floor``). One record per (function, dtype, backend), with the machine and
 versions they were measured on. Run::
 
-    python experiments/measure_libm.py            # about an hour on 2 cores (the float32 screens)
-    python experiments/measure_libm.py --functions cos --dtypes float32 --merge    # one part
+    python experiments/measure_libm.py            # 15-60 min on 2 cores (the float32 screens)
+    python experiments/measure_libm.py --functions cos --dtypes float32    # one part
     python experiments/measure_libm.py --quick --out /tmp/libm.json    # seconds: a smoke test
 
+The file keeps one measurement a machine (schema 2: ``"measurements"``, each with its
+machine, date, config and records): numpy's loops dispatch on the CPU's features, so a
+measurement holds for the implementation it was made on (``libm.implementation``), and an
+analysis reads the one made on the implementation it runs (``libm.declared_ulps``; the
+documented worst cases + 1 ulp where none was). Writing to a file that exists merges:
+the new records replace those of the measurement made on the same implementations (a
+partial run, ``--functions``/``--dtypes``, replaces just its records), or are appended
+as another machine's measurement.
+
 ``--quick`` samples every format and strides the atan2 grid: its records are not
-exhaustive and must not replace the committed file.
+exhaustive and must not replace the committed file (refused there).
 """
 
 from __future__ import annotations
@@ -101,13 +110,49 @@ def run(cfg: Config, log=print) -> dict:
                     f"max_ulps_normal={rec['max_ulps_normal']:.4f} max_ulps={rec['max_ulps']:.4g} "
                     f"declared={rec['declared_ulps']:.4f} floor={rec['declared_abs_floor']:.3g}")
             log(f"        ({time.perf_counter() - t:.1f} s)")
-    return {"schema": 1, "generated_by": "experiments/measure_libm.py", "config": dataclasses.asdict(cfg),
+    return {"generated_by": "experiments/measure_libm.py", "config": dataclasses.asdict(cfg),
             "date": datetime.date.today().isoformat(), "seconds": round(time.perf_counter() - t0, 1),
-            "unit": "ulps of the exact value: |computed - exact| / 2^(max(floor(log2|exact|), emin) - p + 1); "
-                    "0.5 = correctly rounded",
-            "bound": "|computed - exact| <= declared_ulps ulp(exact) where every argument and the exact "
-                     "result are normal or zero; + declared_abs_floor where one is subnormal",
             "machine": machine(), "records": records}
+
+
+UNIT = ("ulps of the exact value: |computed - exact| / 2^(max(floor(log2|exact|), emin) - p + 1); "
+        "0.5 = correctly rounded")
+BOUND = ("|computed - exact| <= declared_ulps ulp(exact) where every argument and the exact "
+         "result are normal or zero; + declared_abs_floor where one is subnormal")
+
+
+def _key(r):
+    return (r["function"], r["dtype"], r["backend"])
+
+
+def same_implementations(a: dict, b: dict) -> bool:
+    """Whether two measurements were made on the same implementations: every record they
+    share (function, format, backend) names the same ``implementation``, and they share one."""
+    ia = {_key(r): r.get("implementation") for r in a["records"]}
+    shared = [(ia[_key(r)], r.get("implementation")) for r in b["records"] if _key(r) in ia]
+    return bool(shared) and all(x == y for x, y in shared)
+
+
+def merge(old: dict | None, new: dict) -> dict:
+    """The schema-2 file with the measurement ``new`` in it: its records replace those of
+    the measurement made on the same implementations (the rest of it kept), or it is
+    appended as another machine's. ``old`` of schema 1 is read as one measurement."""
+    kept = libm.measurements(old) if old else []
+    for i, meas in enumerate(kept):
+        if same_implementations(meas, new):
+            by_key = {_key(r): r for r in meas["records"]}
+            by_key.update({_key(r): r for r in new["records"]})
+            full = {_key(r) for r in meas["records"]} <= {_key(r) for r in new["records"]}
+            merged = dict(new if full else meas, records=list(by_key.values()))
+            if not full:
+                merged["partial_updates"] = meas.get("partial_updates", []) + [
+                    {"date": new["date"], "config": new["config"], "seconds": new["seconds"],
+                     "git_commit": new["machine"].get("git_commit")}]
+            kept[i] = merged
+            break
+    else:
+        kept.append(new)
+    return {"schema": 2, "unit": UNIT, "bound": BOUND, "measurements": kept}
 
 
 def write(data: dict, path: Path) -> Path:
@@ -125,11 +170,27 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=libm.DATA, help=f"where to write (default {libm.DATA})")
     ap.add_argument("--quick", action="store_true", help="small samples, strided atan2 grid (a smoke test)")
+    ap.add_argument("--functions", default=None,
+                    help=f"comma-separated subset of {','.join(libm.FUNCTIONS)} (merged into --out)")
+    ap.add_argument("--dtypes", default=None, help=f"comma-separated subset of {','.join(DTYPES)}")
     args = ap.parse_args(argv)
+    if args.quick and args.out.resolve() == libm.DATA.resolve():
+        ap.error("--quick records are not exhaustive: give --out elsewhere, not the committed file")
     cfg = QUICK if args.quick else Config()
-    data = run(cfg)
+    for name, valid in (("functions", libm.FUNCTIONS), ("dtypes", DTYPES)):
+        chosen = getattr(args, name)
+        if chosen is not None:
+            items = tuple(x.strip() for x in chosen.split(",") if x.strip())
+            bad = [x for x in items if x not in valid]
+            if bad or not items:
+                ap.error(f"--{name}: unknown {', '.join(bad) or '(none given)'}; valid: {', '.join(valid)}")
+            cfg = dataclasses.replace(cfg, **{name: items})
+    old = json.loads(args.out.read_text()) if args.out.exists() else None
+    new = run(cfg)
+    data = merge(old, new)
     path = write(data, args.out)
-    print(f"wrote {path} ({len(data['records'])} records, {data['seconds']} s)")
+    print(f"wrote {path} ({len(new['records'])} records measured, {new['seconds']} s; "
+          f"{len(data['measurements'])} measurement(s) in the file)")
     return 0
 
 

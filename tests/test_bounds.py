@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from accuracy import DTYPES, FORMATS, METHODS, samples, shade, truth
+from accuracy.dtypes import resolve as resolve_dtype
 from accuracy.samples import rounded_theta
 from accuracy.methods import _bound
 
@@ -111,16 +112,17 @@ RECORDED = {
 
 
 def _libm_as(monkeypatch, measured: bool):
-    """The library functions at their measured errors (every record's implementation taken
-    to be this process's) or at the documented worst cases (none of them), whatever this
-    CPU is: ``libm.declared_ulps`` gives the measured bound only where this process runs
-    the very implementation measured (numpy's SIMD dispatch, the CPU's flags, the C
-    library, jaxlib), so without this a machine whose numpy dispatches other loops (this
-    AVX-512 EPYC's) reads as a bound that grew."""
+    """The library functions at the errors of the data file's first measurement (its
+    implementations taken to be this process's) or at the documented worst cases (none of
+    them), whatever this CPU is: ``libm.declared_ulps`` gives a measured bound only where
+    this process runs the very implementation measured (numpy's SIMD dispatch, the CPU's
+    flags, the C library, jaxlib), and each machine's loops err differently, so without this
+    the recorded values would depend on the machine the test runs on."""
     from accuracy.libm import _declared
 
+    first = {key: recs[0].get("implementation") for key, recs in _declared._load().items()}
     monkeypatch.setattr(_declared, "implementation",
-                        (lambda f, d, b: _declared.record(f, d, b).get("implementation")) if measured
+                        (lambda f, d, b: first[(f, resolve_dtype(d).name, b)]) if measured
                         else (lambda f, d, b: {"unmeasured": True}))
 
 

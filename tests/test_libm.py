@@ -31,8 +31,12 @@ def data():
     return json.loads(libm.DATA.read_text())
 
 
-def _records(data):
-    return {(r["function"], r["dtype"], r["backend"]): r for r in data["records"]}
+def _records(meas):
+    return {(r["function"], r["dtype"], r["backend"]): r for r in meas["records"]}
+
+
+def _every_record(data):
+    return [r for meas in libm.measurements(data) for r in meas["records"]]
 
 
 def test_functions_are_those_the_pipeline_calls():
@@ -52,19 +56,27 @@ def test_functions_are_those_the_pipeline_calls():
 
 
 def test_data_covers_every_function_format_and_backend(data):
-    recs = _records(data)
+    assert data["schema"] == 2 and data["unit"] and data["bound"]
     want = {(f, d, b) for f in libm.FUNCTIONS for d in DTYPES for b in libm.BACKENDS}
-    assert want <= set(recs), f"missing: {sorted(want - set(recs))}"
-    assert len(data["records"]) == len(recs), "duplicate records"
-    for key in ("machine", "date", "records", "unit", "bound"):
-        assert key in data
-    for k in ("numpy", "jax", "jaxlib", "ml_dtypes", "mpmath"):
-        assert data["machine"]["versions"].get(k), k
-    assert "cpu_flags" in data["machine"]
+    impls = []
+    for meas in libm.measurements(data):
+        recs = _records(meas)
+        assert want <= set(recs), f"missing: {sorted(want - set(recs))}"
+        assert len(meas["records"]) == len(recs), "duplicate records"
+        for key in ("machine", "date", "records", "config", "generated_by"):
+            assert key in meas
+        for k in ("numpy", "jax", "jaxlib", "ml_dtypes", "mpmath"):
+            assert meas["machine"]["versions"].get(k), k
+        assert "cpu_flags" in meas["machine"]
+        impls.append({k: r["implementation"] for k, r in recs.items()})
+    # one measurement a machine: no two made on the same implementations
+    for i, a in enumerate(impls):
+        for b in impls[i + 1:]:
+            assert any(a[k] != b[k] for k in want), "two measurements of the same implementations"
 
 
 def test_declared_at_least_measured(data):
-    for r in data["records"]:
+    for r in _every_record(data):
         key = (r["function"], r["dtype"], r["backend"])
         assert r["declared_ulps"] >= r["max_ulps_normal"], key
         assert r["declared_ulps"] >= 0.5, key            # nothing beats correct rounding
@@ -89,7 +101,7 @@ def test_declared_at_least_measured(data):
 
 
 def test_exhaustive_where_promised(data):
-    for r in data["records"]:
+    for r in _every_record(data):
         promised = r["dtype"] in libm.EXHAUSTIVE or (r["dtype"] == "float32" and r["function"] in libm.EXHAUSTIVE_FLOAT32)
         assert r["exhaustive"] == promised, (r["function"], r["dtype"], r["backend"])
         if r["dtype"] == "float32" and promised:
@@ -104,15 +116,63 @@ def test_declared_depends_on_the_implementation(monkeypatch):
     from accuracy.libm import _declared
 
     rec = libm.record("cos", "float32", "numpy")
+    every = _declared._load()[("cos", "float32", "numpy")]
+    elsewhere = max(r["declared_ulps_elsewhere"] for r in every)
     here = libm.declared_ulps("cos", "float32", "numpy")
     same = rec["implementation"] == libm.implementation("cos", "float32", "numpy")
-    assert here == (rec["declared_ulps"] if same else rec["declared_ulps_elsewhere"])
+    assert same == libm.measured_here("cos", "float32", "numpy")
+    assert here == (rec["declared_ulps"] if same else elsewhere)
     monkeypatch.setattr(_declared, "_implementation", lambda *a: (("numpy", "another"),))
-    assert libm.declared_ulps("cos", "float32", "numpy") == rec["declared_ulps_elsewhere"]
+    assert libm.declared_ulps("cos", "float32", "numpy") == elsewhere
     monkeypatch.setattr(_declared, "_implementation", lambda *a: None)        # cannot be told
-    assert libm.declared_ulps("cos", "float32", "numpy") == rec["declared_ulps_elsewhere"]
+    assert libm.declared_ulps("cos", "float32", "numpy") == elsewhere
     # SVML's documented 4 ulps (numpy's AVX-512 loops) bound it on another CPU
     assert rec["declared_ulps_elsewhere"] >= 4.0 + libm.SAMPLED_MARGIN
+    # each measurement's own bound where its implementation runs
+    for r in every:
+        monkeypatch.setattr(_declared, "_implementation", lambda *a, r=r: tuple(r["implementation"].items()))
+        assert libm.record("cos", "float32", "numpy") is r
+        assert libm.declared_ulps("cos", "float32", "numpy") == r["declared_ulps"]
+        assert libm.declared_abs_floor("cos", "float32", "numpy") == r["declared_abs_floor"]
+
+
+def _measure_libm():
+    import importlib.util
+    import sys
+
+    path = ROOT.parent / "experiments" / "measure_libm.py"
+    spec = importlib.util.spec_from_file_location("measure_libm", path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["measure_libm"] = mod          # dataclasses look their module up
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_measurements_merge_by_implementation():
+    """A new machine's measurement is appended; the same machine's replaces its records (all
+    of them, or a partial run's); a schema-1 file reads as one measurement."""
+    ml = _measure_libm()
+
+    def meas(impl, fns, value, date="d"):
+        recs = [{"function": f, "dtype": "float32", "backend": "numpy", "implementation": {"cpu": impl},
+                 "max_ulps_normal": value} for f in fns]
+        return {"date": date, "config": {}, "seconds": 1.0, "machine": {"cpu": impl}, "records": recs}
+
+    a = meas("avx2", ["acos", "cos"], 1.0)
+    old = {"schema": 1, "unit": "u", "bound": "b", **a}
+    assert libm.measurements(old) == [a]
+    two = ml.merge(old, meas("avx512", ["acos", "cos"], 2.0))
+    assert [m["machine"]["cpu"] for m in two["measurements"]] == ["avx2", "avx512"] and two["schema"] == 2
+    # the same implementations, every record: replaced
+    again = ml.merge(two, meas("avx512", ["acos", "cos"], 3.0, date="e"))
+    assert len(again["measurements"]) == 2 and again["measurements"][1]["date"] == "e"
+    assert [r["max_ulps_normal"] for r in again["measurements"][1]["records"]] == [3.0, 3.0]
+    # a partial run: its record replaced, the rest kept, the update noted
+    part = ml.merge(again, meas("avx512", ["cos"], 4.0, date="f"))
+    m = part["measurements"][1]
+    assert {r["function"]: r["max_ulps_normal"] for r in m["records"]} == {"acos": 3.0, "cos": 4.0}
+    assert m["date"] == "e" and m["partial_updates"][0]["date"] == "f"
+    assert part["measurements"][0] == a
 
 
 @pytest.mark.parametrize("function", ["acos", "cos", "sin"])
@@ -184,13 +244,17 @@ def _count_in_domain(rec, dtype):
 
 @pytest.mark.parametrize("dtype", ["float16", "bfloat16"])
 def test_exhaustive_counts(data, dtype):
-    for r in data["records"]:
+    for r in _every_record(data):
         if r["dtype"] == dtype:
             assert r["n_inputs"] == _count_in_domain(r, dtype), (r["function"], r["backend"])
 
 
 def test_known_answers(data):
-    recs = _records(data)
+    for meas in libm.measurements(data):
+        _known_answers(_records(meas))
+
+
+def _known_answers(recs):
     for d in DTYPES:
         # IEEE square root is correctly rounded (the exact 0.5 is a tie, never attained)
         assert recs[("sqrt", d, "numpy")]["max_ulps"] <= 0.5, d

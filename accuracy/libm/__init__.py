@@ -80,7 +80,7 @@ from ._declared import (  # noqa: F401
     FUNCTIONS, Argument, BACKENDS, DATA, DECLARED_STEP, EXHAUSTIVE, EXHAUSTIVE_FLOAT32, SIMD_FLAGS,
     GLIBC_DOC, GLIBC_TABLE, every_path, excess_precision_margin, implementation,
     IEEE_SQRT, JAX_DOC, JAX_TABLE, LAYOUTS, LibFunction, NUMPY_SINCOS_DOC, PI, SAMPLED_MARGIN,
-    SAMPLES, SCREEN_CHECKS, SCREEN_REL, SVML_DOC, _CHUNK, _load, _round_up, declare,
+    SAMPLES, SCREEN_CHECKS, SCREEN_REL, SVML_DOC, _CHUNK, _load, _round_up, declare, measurements,
     declared_abs_floor, declared_ulps, in_force, literature, measured_here, record)
 from .sampling import (  # noqa: F401
     _bounds_ordinal, _emin, _from_ordinal, _interval_uniform, _ordinal, _ordinal_uniform, _tiny,

@@ -315,15 +315,28 @@ def declare(rec: dict) -> dict:
 
 # -- reading the data -----------------------------------------------------------------------
 
+def measurements(data: dict) -> list:
+    """The measurements a data file holds, each a dict with its machine, date, config and
+    records: schema 2 keeps one a machine (``"measurements"``), schema 1 was one alone."""
+    if data.get("schema", 1) >= 2:
+        return list(data["measurements"])
+    return [{k: v for k, v in data.items() if k not in ("schema", "unit", "bound")}]
+
+
 @functools.lru_cache(maxsize=None)
 def _load(path: str = str(DATA)) -> dict:
+    """(function, dtype, backend) -> the records of every measurement, in the file's order
+    (each record knows its ``implementation``: where it was measured)."""
     with open(path) as fh:
         data = json.load(fh)
-    return {(r["function"], r["dtype"], r["backend"]): r for r in data["records"]}
+    out: dict = {}
+    for meas in measurements(data):
+        for r in meas["records"]:
+            out.setdefault((r["function"], r["dtype"], r["backend"]), []).append(r)
+    return out
 
 
-def record(function: str, dtype, backend: str) -> dict:
-    """The stored measurement of (function, dtype, backend) from ``DATA``."""
+def _records_of(function: str, dtype, backend: str) -> list:
     if function not in FUNCTIONS:
         raise ValueError(f"function: unknown function {function!r}; valid: {', '.join(FUNCTIONS)}")
     try:
@@ -338,24 +351,42 @@ def record(function: str, dtype, backend: str) -> dict:
         raise ValueError(f"function: no measurement of {function!r} in {name} on {backend!r} in {DATA}") from None
 
 
+def _here(function: str, dtype, backend: str) -> dict | None:
+    """The record measured on the implementation this process runs, or None."""
+    impl = implementation(function, dtype, backend)
+    if impl is None:
+        return None
+    for r in _records_of(function, dtype, backend):
+        if r.get("implementation") is not None and r["implementation"] == impl:
+            return r
+    return None
+
+
+def record(function: str, dtype, backend: str) -> dict:
+    """The stored measurement of (function, dtype, backend) from ``DATA``: the one made on
+    the implementation this process runs where there is one, else the file's first."""
+    recs = _records_of(function, dtype, backend)
+    return _here(function, dtype, backend) or recs[0]
+
+
 def declared_ulps(function: str, dtype, backend: str) -> float:
     """The error bound an analysis should use for the library's ``function``, in ulps of
     the exact value (with ``declared_abs_floor``): measured, documented, with margin.
 
-    The measured implementation's bound where this process runs the same one
-    (``implementation``: numpy's dispatch, the C library, jaxlib), else the record's
-    ``declared_ulps_elsewhere``, which the documented worst cases bound."""
-    rec = record(function, dtype, backend)
-    if measured_here(function, dtype, backend):
-        return float(rec["declared_ulps"])
-    return float(rec.get("declared_ulps_elsewhere", rec["declared_ulps"]))
+    The bound of the measurement made on the implementation this process runs
+    (``implementation``: numpy's dispatch, the C library, jaxlib), where one was; else the
+    largest ``declared_ulps_elsewhere`` of the measurements, which the documented worst
+    cases bound."""
+    here = _here(function, dtype, backend)
+    if here is not None:
+        return float(here["declared_ulps"])
+    return max(float(r.get("declared_ulps_elsewhere", r["declared_ulps"])) for r in _records_of(function, dtype, backend))
 
 
 def measured_here(function: str, dtype, backend: str) -> bool:
-    """Whether ``declared_ulps`` gives the measured bound here: this process runs the very
-    implementation the record was measured on (else the documented worst cases + 1 ulp)."""
-    measured_on = record(function, dtype, backend).get("implementation")
-    return measured_on is not None and measured_on == implementation(function, dtype, backend)
+    """Whether ``declared_ulps`` gives a measured bound here: some measurement was made on
+    the very implementation this process runs (else the documented worst cases + 1 ulp)."""
+    return _here(function, dtype, backend) is not None
 
 
 def in_force(dtype, backend: str) -> str:
@@ -369,7 +400,9 @@ def in_force(dtype, backend: str) -> str:
 
 
 def declared_abs_floor(function: str, dtype, backend: str) -> float:
-    """The absolute floor beside ``declared_ulps`` (nonzero where subnormals are flushed)."""
-    return float(record(function, dtype, backend)["declared_abs_floor"])
-
-
+    """The absolute floor beside ``declared_ulps`` (nonzero where subnormals are flushed):
+    the measured implementation's where it runs here, else the largest of any."""
+    here = _here(function, dtype, backend)
+    if here is not None:
+        return float(here["declared_abs_floor"])
+    return max(float(r["declared_abs_floor"]) for r in _records_of(function, dtype, backend))
