@@ -71,9 +71,12 @@ analysis reads), ``sampling``, ``evaluate`` (as the pipeline calls them; exactly
 mpmath), ``errors`` (ulps, classes, summaries), ``grid`` (the exhaustive screens: atan2 over every
 16-bit pair, acos, cos and sin over every float32),
 ``measure`` (the whole measurement). The numbers are in ``accuracy/data/libm_errors.json``, written by
-``experiments/measure_libm.py`` with the machine and versions they were measured on;
-the tight bounds hold for that configuration (the numpy loops dispatch on the CPU's features),
-the ``elsewhere`` ones for any other.
+``experiments/measure_libm.py``: one measurement a machine, each with the machine and
+versions it was made on. A measurement's tight bounds hold for the implementations it was
+made on (the numpy loops dispatch on the CPU's features: numpy's AVX-512 acos errs by 2.1
+ulps in float32 where its AVX2 loop errs by 0.9), so ``declared_ulps`` reads the
+measurement made on the implementation this process runs, and where none was, the largest
+``elsewhere`` bound of any (the documented worst cases + 1 ulp).
 """
 
 from ._declared import (  # noqa: F401
