@@ -41,6 +41,13 @@ class ArrayOps:
         ``of = (x, s)`` that v is x / s for s the computed |x|)."""
         return v
 
+    @staticmethod
+    def shared(x):
+        """A value every component of a vector shares (the norm it is divided by): the
+        rounding-error analysis carries its error as one signed symbol
+        (``accuracy.analysis.affine``); the value itself, here."""
+        return x
+
     def to_int(self, x):
         """Truncate a non-negative float array to int32 (an index)."""
         return x.astype(self.xp.int32)
@@ -102,6 +109,10 @@ class MpOps:
     @staticmethod
     def unit_components(v, of=None):
         return v
+
+    @staticmethod
+    def shared(x):
+        return x
 
     def const(self, x):
         if isinstance(x, Fraction):

@@ -62,8 +62,14 @@ class Config:
     native: bool = False     # recurrences as native kernels (jax only; same values)
 
 
-def normalize(v, xp):
-    return v / xp.sqrt(dot3(v, v))[..., None]
+def normalize(v, xp, ops=None):
+    """v / |v|, |v| = sqrt(v . v) in the format. ``ops.shared`` marks the norm as one value
+    every component shares (the rounding-error analysis carries its error with its sign,
+    ``accuracy.analysis.affine``; the identity in the array arithmetics)."""
+    s = xp.sqrt(dot3(v, v))
+    if ops is not None:
+        s = ops.shared(s)
+    return v / s[..., None]
 
 
 def run_method(m, fields, steps, bk, fmt, shininess):
@@ -97,9 +103,9 @@ def compute(cfg: Config, na, nb, light, view, k, eps, shininess, *, bk=None, ops
     ops = ArrayOps(xp) if ops is None else ops
     m = methods.resolve(cfg.method)
     if cfg.normalize:
-        na, nb, light = normalize(na, xp), normalize(nb, xp), normalize(light, xp)
+        na, nb, light = normalize(na, xp, ops), normalize(nb, xp, ops), normalize(light, xp, ops)
         if view is not None:
-            view = normalize(view, xp)
+            view = normalize(view, xp, ops)
     dirs = [light]
     if view is not None:
         dirs.append(normalize(light + view, xp))

@@ -37,11 +37,16 @@ def _check(method, dtype, backend, k=12, seed=2900, **kw):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         fast = analysis.bound(method, na, nb, light, k, dtype=dtype, backend=backend, engine="jit", **kw)
-        ref = analysis.bound(method, na, nb, light, k, dtype=dtype, backend=backend, **kw)
+        # the compiled engine carries no affine parts (accuracy.analysis.affine): numpy's
+        # engine without them is the same analysis, with them it is as tight or tighter
+        ref = analysis.bound(method, na, nb, light, k, dtype=dtype, backend=backend, affine=False, **kw)
+        tight = analysis.bound(method, na, nb, light, k, dtype=dtype, backend=backend, **kw)
         got = shade(method, na, nb, light, k, dtype=dtype, backend=backend, **kw).astype(np.float64)
     exact = truth.shade(method, na, nb, light, k, dtype=dtype, backend=backend if kw.get("eps") else None, **kw)
     err = np.abs(got - exact)
     assert not (err > fast).any(), f"{method} {dtype} {backend}: measured error over the compiled bound"
+    assert not (err > tight).any(), f"{method} {dtype} {backend}: measured error over the affine bound"
+    assert np.all((tight <= ref * (1 + 1e-9) + 1e-300)[np.isfinite(ref)]), "the affine parts loosened the bound"
     # the same analysis: the float64 centres and radii differ in their last bits (XLA contracts
     # and orders some sums otherwise); the numpy engine adds the format's smallest normal after
     # an exact zero whose radius it marks with a float64 subnormal, which XLA may flush

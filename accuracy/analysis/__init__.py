@@ -79,7 +79,7 @@ ENGINES = ("numpy", "jit")
 
 def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos", eps=0.0,
           fallback="constant", view=None, shininess=None, normalize=True, by_operation=False,
-          light_method=None, engine="numpy", _only=None):
+          light_method=None, engine="numpy", affine=True, _only=None):
     """Per-sample bound on |computed - exact| for ``accuracy.shade`` with these arguments.
 
     Shape (..., k+1) as ``shade``'s result (zero past a scanline's own k when k is an
@@ -100,6 +100,13 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     2 to 13 times faster: ``accuracy bench --only analysis``), for float16, bfloat16 and float32 with a directional light. Where
     it does not apply (float64, a point light, ``by_operation``) "jit" gives the numpy
     engine's bound.
+
+    ``affine``: numpy's engine carries the norms of the normalized inputs as signed symbols
+    beside the balls' radii (``accuracy.analysis.affine``: where an error reaches the result
+    along paths that cancel, it is not counted twice), which tightens the bound of the
+    direct methods (median over random float32 scanlines: slerp 1.45x, phong 1.32x) and
+    costs them 1.5-1.7x the time; ``False`` gives the plain balls' bound. The compiled engine never carries them (its programs would compile three
+    to four times longer): ``engine="jit"`` is the ``affine=False`` bound.
     """
     if engine not in ENGINES:
         raise ValueError(f"engine: unknown engine {engine!r}; valid: {', '.join(ENGINES)}")
@@ -136,6 +143,8 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     model = _ball.model(fmt, backend)
     if _only is not None:
         model = dataclasses.replace(model, only=_only)
+    if not affine:
+        model = dataclasses.replace(model, affine=False)
     ops, bk = BallOps(model), ball_backend(model)
     a_na, a_nb, a_light, _, kk = shading._arguments(cfg, batch, fmt)
     args = [_ball.Ball.exact(np.asarray(a, np.float64), model) for a in (a_na, a_nb, a_light)]

@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..backends import Backend
+from . import affine
 from . import ball as B
 from .ball import Ball, Cond
 
@@ -59,6 +60,12 @@ class BallOps:
             g3 = 3 * self.model.u / (1 - 3 * self.model.u)
             v = B.unit_quotient(v, of[0], of[1], g3)
         return v
+
+    def shared(self, x):
+        """The norm a vector is divided by: its computed deviation becomes a symbol of
+        ``accuracy.analysis.affine``, which the three components share with its sign
+        (where the model carries them: ``Model.affine``)."""
+        return affine.symbol(x) if isinstance(x, Ball) and self.model.affine else x
 
     def _unsupported(self, *a, **k):
         raise ValueError("setup: a table lookup (table:N) is not analysed yet; use acos, atan2, "

@@ -39,6 +39,8 @@ u_c = 2^-64) where the platform has one wider than float64, float64 (u_c = 2^-53
 Monotone functions (sqrt, acos) map the interval's end points; sin and cos use
 |f(x + t) - f(x)| <= |f'(x)| |t| + t^2 / 2. Comparisons of balls give a ``Cond``, which
 may be undecided; ``where`` on an undecided condition takes the hull of both branches.
+Beside its radii a ball may carry an affine part, a few shared errors with their signs
+(``accuracy.analysis.affine``), which every operation here propagates and cuts r to.
 This module holds the ``Ball`` type with its arithmetic (its comparisons' outcome, ``Cond``, is
 ``accuracy.analysis.conditions``); the model's constants per format and
 backend are ``accuracy.analysis.rounding``; the library
@@ -54,9 +56,11 @@ higher-order terms and library errors are inside the bound.
 from __future__ import annotations
 
 import contextvars
+import copy
 
 import numpy as np
 
+from . import affine
 from .conditions import Cond
 from .rounding import Model, model, xp_of  # noqa: F401  (the rounding model; reached as ball.model too)
 
@@ -157,6 +161,7 @@ class Ball:
     """A quantity of the computation: centre m, radii r (computed) and e (exact)."""
 
     __array_priority__ = 1000      # numpy defers to Ball's reflected operators
+    a = None                       # an affine part of the computed deviation (``affine``), or none
 
     def __init__(self, m, r, e, model: Model):
         self.m = xp_of(m).asarray(m, model.centre)
@@ -211,32 +216,43 @@ class Ball:
 
     def __getitem__(self, idx):
         m, r, e = self._full()
-        return Ball(m[idx], r[idx], e[idx], self.model)
+        return _with(Ball(m[idx], r[idx], e[idx], self.model), self._part_map(lambda v: v[idx]))
 
     def reshape(self, *shape):
         m, r, e = self._full()
-        return Ball(m.reshape(*shape), r.reshape(*shape), e.reshape(*shape), self.model)
+        return _with(Ball(m.reshape(*shape), r.reshape(*shape), e.reshape(*shape), self.model),
+                     self._part_map(lambda v: v.reshape(*shape)))
+
+    def _part_map(self, fn):
+        """The affine part broadcast to the ball's shape, then ``fn`` on every array."""
+        if self.a is None:
+            return None
+        s = self.shape
+        xp = xp_of(self.m, self.a.rr, *self.a.g.values())
+        return self.a.map(lambda v: fn(xp.broadcast_to(xp.asarray(v, np.float64), s)))
 
     def astype(self, dtype):
         return self
 
     # -- arithmetic ----------------------------------------------------------------
-    def _round(self, m, r, e, rounded=True, kind="op", slack=None):
+    def _round(self, m, r, e, rounded=True, kind="op", slack=None, aff=None):
         """Add one operation's rounding to the result's radii (see the module docstring);
         ``rounded=False``: an exact operation (a power-of-two scaling), barring underflow.
         ``kind`` names the operation for the attribution (``accuracy.analysis.attribution``).
         ``slack``: a further deviation of the value that r does not hold (carried beside it,
         ``accuracy.analysis.split``): the rounding and the underflow test see it, r does not
-        take it in."""
+        take it in. ``aff``: the result's affine part before this rounding (``affine``):
+        r is cut to it, and the rounding's terms are added to its remainder."""
         u, tiny = (self.model.u if rounded else 0.0), self.model.tiny
         xp = xp_of(m, r, e, 0.0 if slack is None else slack)
         if xp is not np:
-            return self._round_traced(xp, m, r, e, rounded, kind, slack)
+            return self._round_traced(xp, m, r, e, rounded, kind, slack, aff)
         m = np.asarray(m, self.model.centre)
         r, e = np.asarray(r, np.float64), np.asarray(e, np.float64)
+        r = affine.tightened(r, aff)
         am = np.abs(m)
         if self.model.only is not None and not self.model.only.counts(kind):
-            return Ball(m, _up(r), _up(e), self.model)   # its own error left out
+            return _with(Ball(m, _up(r), _up(e), self.model), aff)   # its own error left out
         # r + u binade(|m| (1 + u_c) + r) + h + c, with c = u_c |m| the centre's own rounding:
         # the value rounded is within r + c of m, and its rounding moves it by at most u times
         # the binade of its magnitude (``binade``; |m| (1 + u_c) + r rounded up in float64)
@@ -264,16 +280,21 @@ class Ball:
         if sub.any():
             c = np.where(sub, float(max(self.model.sub_c, 2.0 ** -1074)), 0.0)
             rn, en = _acc(rn, c), _acc(en, c)
-        return Ball._of(m, _up_own(rn), _up_own(en), self.model)
+        out = Ball._of(m, None, _up_own(en), self.model)
+        if aff is not None:
+            out.a = affine.Aff(aff.g, _up(aff.rr + (rn - r)))     # this rounding's terms
+        out.r = _up_own(rn)
+        return out
 
-    def _round_traced(self, xp, m, r, e, rounded, kind, slack=None):
+    def _round_traced(self, xp, m, r, e, rounded, kind, slack=None, aff=None):
         """``_round`` on jax arrays (the compiled analysis): the same terms, each where it
         applies instead of behind a test of the whole array; float64 centres only."""
         u, tiny = (self.model.u if rounded else 0.0), self.model.tiny
         m = xp.asarray(m, np.float64)
         r, e = xp.asarray(r, np.float64), xp.asarray(e, np.float64)
+        r = affine.tightened(r, aff)
         if self.model.only is not None and not self.model.only.counts(kind):
-            return Ball._of(m, _up(r), _up(e), self.model)
+            return _with(Ball._of(m, _up(r), _up(e), self.model), aff)
         am = xp.abs(m)
         # XLA may compute a centre's division by a constant as a product with its reciprocal:
         # two float64 roundings where the model has one
@@ -289,20 +310,28 @@ class Ball:
         # the centre's underflow: its subnormal spacing in numpy; here its smallest normal,
         # which a flush to zero cannot erase (``_up_traced``)
         c = xp.where(am < self.model.tiny_c, self.model.sub_c, 0.0)
-        return Ball._of(m, _up(rn + c), _up(en + c), self.model)
+        out = Ball._of(m, _up(rn + c), _up(en + c), self.model)
+        if aff is not None:
+            out.a = affine.Aff(aff.g, _up(aff.rr + (rn + c - r)))
+        return out
 
     def __add__(self, other):
         o = self._lift(other)
-        return self._round(self.m + o.m, self.r + o.r, self.e + o.e, kind="add")
+        aff = affine.combine([(1.0, affine.part(self)), (1.0, affine.part(o))]) if affine.any_part(self, o) else None
+        return self._round(self.m + o.m, self.r + o.r, self.e + o.e, kind="add", aff=aff)
 
     __radd__ = __add__
 
     def __neg__(self):
-        return Ball(-self.m, self.r, self.e, self.model)
+        out = Ball(-self.m, self.r, self.e, self.model)
+        if self.a is not None:
+            out.a = affine.Aff({j: -v for j, v in self.a.g.items()}, self.a.rr)
+        return out
 
     def __sub__(self, other):
         o = self._lift(other)
-        return self._round(self.m - o.m, self.r + o.r, self.e + o.e, kind="add")
+        aff = affine.combine([(1.0, affine.part(self)), (-1.0, affine.part(o))]) if affine.any_part(self, o) else None
+        return self._round(self.m - o.m, self.r + o.r, self.e + o.e, kind="add", aff=aff)
 
     def __rsub__(self, other):
         return self._lift(other) - self
@@ -316,7 +345,11 @@ class Ball:
         e = _acc(ax * o.e, (ay + o.e) * self.e)
         # a constant power of two scales exactly (no rounding, barring underflow)
         exact = not isinstance(other, Ball) and _is_pow2(o.m)
-        return self._round(self.m * o.m, r, e, rounded=not exact, kind="mul")
+        aff = None
+        if affine.any_part(self, o):
+            # x^ y^ - m_x m_y = m_x (y^ - m_y) + m_y (x^ - m_x) + (x^ - m_x)(y^ - m_y)
+            aff = affine.combine([(self.m, affine.part(o)), (o.m, affine.part(self))], extra=self.r * o.r)
+        return self._round(self.m * o.m, r, e, rounded=not exact, kind="mul", aff=aff)
 
     __rmul__ = __mul__
 
@@ -333,13 +366,43 @@ class Ball:
             r = xp.where(gap > 0, (xp.abs(self.m) * o.r + ay * self.r) / (ay * gap), np.inf)
             g2 = ay - o.e
             e = xp.where(g2 > 0, (xp.abs(self.m) * o.e + ay * self.e) / (ay * g2), np.inf)
-        return self._round(m, r, e, kind="div")
+            aff = None
+            if affine.any_part(self, o):
+                # x^ / y^ - m = (D + (m_x - m m_y)) / y^,  D = (x^ - m_x) - m (y^ - m_y);
+                # D / y^ = D / m_y - D (y^ - m_y) / (y^ m_y); m_x - m m_y is the centre's own
+                # rounding, which _round adds (u_c |m|), here widened by |m_y| / (|m_y| - R_y)
+                d = affine.combine([(1.0, affine.part(self)), (-m, affine.part(o))])
+                ok = gap > 0
+                inv = xp.where(ok, 1.0 / xp.where(ok, o.m, 1.0), 0.0)
+                safe = xp.where(ok, ay * gap, 1.0)
+                extra = xp.where(ok, d.radius() * o.r / safe + self.model.uc * xp.abs(m) * ay / xp.where(ok, gap, 1.0),
+                                 np.inf)
+                aff = affine.combine([(inv, d)], extra=extra)
+        return self._round(m, r, e, kind="div", aff=aff)
 
     def __rtruediv__(self, other):
         return self._lift(other) / self
 
     def __abs__(self):
-        return Ball(xp_of(self.m).abs(self.m), self.r, self.e, self.model)
+        xp = xp_of(self.m)
+        out = Ball(xp.abs(self.m), self.r, self.e, self.model)
+        if self.a is not None:
+            # |x^| - |m| = sign(m) (x^ - m) where the ball stays on one side of 0; elsewhere
+            # only the radius is known
+            sign = xp.where(xp.abs(self.m) > self.r, xp.sign(self.m), 0.0).astype(np.float64)
+            one_side = sign != 0
+            out.a = affine.Aff({j: sign * v for j, v in self.a.g.items()},
+                               xp.where(one_side, self.a.rr, self.r))
+        return out
+
+    def settled(self):
+        """This ball without its affine part (``affine``): a plain ball of radius r, which
+        already holds the part's bound. A recurrence's steps take and give settled balls (``recur``)."""
+        if self.a is None:
+            return self
+        out = copy.copy(self)
+        out.a = None
+        return out
 
     # -- comparisons -----------------------------------------------------------------
     def _interval(self):
@@ -376,6 +439,13 @@ class Ball:
 
     def __repr__(self):
         return f"Ball(m={self.m!r}, r={self.r!r}, e={self.e!r})"
+
+
+def _with(ball, aff):
+    """``ball`` with the affine part ``aff`` (or none)."""
+    if aff is not None:
+        ball.a = aff
+    return ball
 
 
 def _interval_of(x):

@@ -21,7 +21,8 @@ import numpy as np
 
 SQRT3 = math.sqrt(3.0)
 
-from .ball import UP, Ball, Cond, _report_divisor, _up, binade
+from . import affine
+from .ball import UP, Ball, Cond, _report_divisor, _up, _with, binade
 from .conditions import _cond
 from .rounding import xp_of
 
@@ -31,14 +32,16 @@ def _sub(model):
     return 2.0 ** -1022 if model.compiled else 2.0 ** -1074
 
 
-def _libm_round(b: Ball, m, r, e, function: str) -> Ball:
+def _libm_round(b: Ball, m, r, e, function: str, aff=None) -> Ball:
     """Add a library function's declared error and the centre's own evaluation to a ball
-    whose r, e already hold the propagated input error."""
+    whose r, e already hold the propagated input error (``aff``: the result's affine part
+    before them, ``accuracy.analysis.affine``: r is cut to it, and they join its remainder)."""
     xp = xp_of(m, r, e)
     ulps, floor = b.model.libm(function)
     am = xp.abs(m).astype(xp.float64)
+    r = affine.tightened(xp.asarray(r, xp.float64), aff)
     if b.model.only is not None and not b.model.only.counts(function):
-        return Ball(m, _up(r), _up(e), b.model)          # its own error left out (attribution)
+        return _with(Ball(m, _up(r), _up(e), b.model), aff)   # its own error left out (attribution)
     # the centres' own evaluation of the centre and of the end points: within 4 ulps of
     # their type (glibc's double and long double acos, sin, cos, sqrt are within 1 or 2;
     # the margin covers the end-point evaluations too)
@@ -48,9 +51,26 @@ def _libm_round(b: Ball, m, r, e, function: str) -> Ball:
     # ulp(y) = 2u 2^max(floor(log2 |y|), emin) (the declared errors' unit): the binade of
     # |f(x^)| <= |m| + r + c64, and the smallest normal's below it
     ulp_hi = 2 * b.model.u * xp.maximum(binade((am + r + c64) * UP), b.model.tiny)
-    r = _up(r + ulps * ulp_hi + floor + c64)
-    return Ball(m, r, _up(e + c64), b.model)
+    own = ulps * ulp_hi + floor + c64
+    out = Ball(m, _up(r + own), _up(e + c64), b.model)
+    if aff is not None:
+        out.a = affine.Aff(aff.g, _up(aff.rr + own))
+    return out
 
+
+def _taylor(x: Ball, slope, curvature):
+    """The affine part of f(x) from x's (``affine``): f'(m) times it, plus the remainder
+    sup |f''| R^2 / 2 over the ball of radius R = x.r (``curvature``: that sup, rounded up;
+    inf where the ball leaves f's domain) and the slope's own error (computed in the
+    centres' type, within 2^-40 of f'(m) relative); None where x has no affine part."""
+    if x.a is None:
+        return None
+    xp = xp_of(x.m, x.r, slope, curvature)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok = xp.isfinite(curvature) & xp.isfinite(slope)
+        s = xp.where(ok, slope, 0.0)
+        extra = xp.where(ok, (0.5 * curvature * x.r * x.r + 2.0 ** -40 * xp.abs(s) * x.a.gs()) * UP, np.inf)
+    return affine.combine([(s, x.a)], extra=extra)
 
 def sqrt(x: Ball) -> Ball:
     xp = xp_of(x.m, x.r, x.e)
@@ -59,7 +79,15 @@ def sqrt(x: Ball) -> Ball:
     lo_e, hi_e = xp.maximum(x.m - x.e, 0.0), x.m + x.e
     r = xp.maximum(m - xp.sqrt(lo_r), xp.sqrt(hi_r) - m)
     e = xp.maximum(m - xp.sqrt(lo_e), xp.sqrt(hi_e) - m)
-    return _libm_round(x, m, r, e, "sqrt")
+    aff = None
+    if x.a is not None:
+        # sqrt' = 1 / (2 sqrt(m)); |sqrt''| = 1 / (4 x^(3/2)), largest at x's lower end
+        lo = (x.m - x.r).astype(np.float64) if xp is np else x.m - x.r
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = xp.where(x.m > 0, 0.5 / xp.where(x.m > 0, m, 1.0), np.inf).astype(np.float64)
+            curv = xp.where(lo > 0, 0.25 / (xp.where(lo > 0, lo, 1.0) ** 1.5), np.inf)
+        aff = _taylor(x, slope, curv * (1 + 2.0 ** -40))
+    return _libm_round(x, m, r, e, "sqrt", aff)
 
 
 def acos(x: Ball) -> Ball:
@@ -71,7 +99,22 @@ def acos(x: Ball) -> Ball:
         lo, hi = xp.clip(x.m - w, -1.0, 1.0), xp.clip(x.m + w, -1.0, 1.0)
         return xp.maximum(xp.arccos(lo) - m, m - xp.arccos(hi))
 
-    return _libm_round(x, m, spread(x.r), spread(x.e), "acos")
+    aff = None
+    if x.a is not None:
+        # acos' = -1 / sqrt((1 - |m|)(1 + |m|)) (1 - |m| exact for |m| >= 1/2);
+        # |acos''(x)| = |x| / (1 - x^2)^(3/2), largest at the ball's largest |x|
+        am = xp.abs(x.m)
+        top = xp.maximum(xp.abs(x.m - x.r), xp.abs(x.m + x.r))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inside = am < 1
+            slope = xp.where(inside, -1.0 / xp.sqrt(xp.where(inside, (1 - am) * (1 + am), 1.0)), np.inf)
+            ok = top < 1
+            t = xp.where(ok, top, 0.0)
+            curv = xp.where(ok, t / ((1 - t) * (1 + t)) ** 1.5, np.inf)
+        if xp is np:
+            slope, curv = slope.astype(np.float64), curv.astype(np.float64)
+        aff = _taylor(x, slope, curv * (1 + 2.0 ** -40))
+    return _libm_round(x, m, spread(x.r), spread(x.e), "acos", aff)
 
 
 def _sincos(x: Ball, f, df, function):
@@ -81,7 +124,15 @@ def _sincos(x: Ball, f, df, function):
     slope = xp.abs(df(x.m))
     r = slope * x.r + 0.5 * x.r * x.r
     e = slope * x.e + 0.5 * x.e * x.e
-    return _libm_round(x, m, xp.minimum(r, 2.0), xp.minimum(e, 2.0), function)
+    aff = None
+    if x.a is not None:
+        # cos' = -sin, sin' = cos; |f''| <= 1
+        d = df(x.m)
+        signed = (-d if function == "cos" else d)
+        if xp is np:
+            signed = signed.astype(np.float64)
+        aff = _taylor(x, signed, xp.ones_like(x.r) * (1 + 2.0 ** -40))
+    return _libm_round(x, m, xp.minimum(r, 2.0), xp.minimum(e, 2.0), function, aff)
 
 
 def cos(x: Ball) -> Ball:
@@ -115,14 +166,22 @@ def maximum(a, b):
     a, b = _as_ball_pair(a, b)
     xp = xp_of(a.m, b.m, a.r, b.r, a.e, b.e)
     m = xp.maximum(a.m, b.m)
-    return Ball(m, xp.maximum(a.r, b.r), xp.maximum(a.e, b.e), a.model)
+    r = xp.maximum(a.r, b.r)
+    out = Ball(m, r, xp.maximum(a.e, b.e), a.model)
+    if affine.any_part(a, b):
+        # the computed max is a's wherever every computed a^ >= every b^, b's the other way
+        out.a = affine.where_parts(a.m - a.r >= b.m + b.r, b.m - b.r >= a.m + a.r, a, b, out.r)
+    return out
 
 
 def minimum(a, b):
     a, b = _as_ball_pair(a, b)
     xp = xp_of(a.m, b.m, a.r, b.r, a.e, b.e)
     m = xp.minimum(a.m, b.m)
-    return Ball(m, xp.maximum(a.r, b.r), xp.maximum(a.e, b.e), a.model)
+    out = Ball(m, xp.maximum(a.r, b.r), xp.maximum(a.e, b.e), a.model)
+    if affine.any_part(a, b):
+        out.a = affine.where_parts(a.m + a.r <= b.m - b.r, b.m + b.r <= a.m - a.r, a, b, out.r)
+    return out
 
 
 def _as_ball_pair(a, b):
@@ -147,7 +206,10 @@ def where(cond, a, b):
     gap = xp.abs(am - bm)
     r = xp.where(both, xp.maximum(ar, gap + br), xp.where(t, ar, br))
     e = xp.where(both, xp.maximum(ae, gap + be), xp.where(t, ae, be))
-    return Ball(m, _up(r), _up(e), a.model)
+    out = Ball(m, _up(r), _up(e), a.model)
+    if affine.any_part(a, b):
+        out.a = affine.where_parts(t & ~f, f & ~t, a, b, out.r)
+    return out
 
 
 def clamp_magnitude(b: Ball, bound: float) -> Ball:
@@ -157,7 +219,13 @@ def clamp_magnitude(b: Ball, bound: float) -> Ball:
     m = xp.clip(xp.where(xp.isfinite(b.m), b.m, 0.0), -bound, bound)
     shift = xp.abs(b.m - m)
     cap = bound + xp.abs(m)
-    return Ball(m, xp.minimum(b.r + shift, cap), xp.minimum(b.e + shift, cap), b.model)
+    out = Ball(m, xp.minimum(b.r + shift, cap), xp.minimum(b.e + shift, cap), b.model)
+    if b.a is not None:
+        # the part holds about the old centre: kept where the centre did not move
+        moved = shift > 0
+        out.a = affine.Aff({j: xp.where(moved, 0.0, v) for j, v in b.a.g.items()},
+                           xp.where(moved, out.r, b.a.rr))
+    return out
 
 
 def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
@@ -224,13 +292,14 @@ def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
     ok_e = (rho > big_e)[..., None] & xp.isfinite(e_dw)
     r = xp.where(ok_r, xp.minimum(q.r, r_dw), q.r)
     e = xp.where(ok_e, xp.minimum(q.e, e_dw), q.e)
+    part = q.a
     # the same bounds in the 2-norm, for a dot product with q (``UnitBall.tighten_dot``): the
     # rounding part x_i ((1 + e_d) / (s^/|v^|) - 1) + h_d has norm <= t |x| + sqrt(3) tiny, |x| = 1
     with np.errstate(invalid="ignore", over="ignore"):
         off_n = xp.sqrt((off * off).sum(-1)) * UP
         n_r = xp.where(ok_r[..., 0], _up(d_r + t + SQRT3 * tiny + off_n), xp.inf)
         n_e = xp.where(ok_e[..., 0], _up(d_e + off_n), xp.inf)
-    return UnitBall(q.m, r, e, model, n_r, n_e)
+    return _with(UnitBall(q.m, r, e, model, n_r, n_e), part)
 
 
 class UnitBall(Ball):
@@ -272,7 +341,7 @@ class UnitBall(Ball):
             r, e = _up(r), _up(e)
         r = xp.where(xp.isfinite(r), xp.minimum(out.r, r), out.r)
         e = xp.where(xp.isfinite(e), xp.minimum(out.e, e), out.e)
-        return Ball(out.m, r, e, self.model)
+        return _with(Ball(out.m, r, e, self.model), out.a)
 
 
 def stack(balls, axis=0):
@@ -293,7 +362,10 @@ def stack(balls, axis=0):
         return Split(*(xp.stack(p, axis=axis) for p in parts), model, balls[0].seen)
     xp = xp_of(*(a for b in balls for a in (b.m, b.r, b.e)))
     parts = [[xp.broadcast_to(getattr(b, k), shape) for b in balls] for k in ("m", "r", "e")]
-    return Ball(*(xp.stack(p, axis=axis) for p in parts), model)
+    out = Ball(*(xp.stack(p, axis=axis) for p in parts), model)
+    if affine.any_part(*balls):
+        out.a = affine.stacked(balls, lambda vs: xp.stack(vs, axis=axis), [shape] * len(balls))
+    return out
 
 
 def concatenate(balls, axis=0):
@@ -302,19 +374,24 @@ def concatenate(balls, axis=0):
     balls = [b if isinstance(b, Ball) else Ball.exact(b, model) for b in balls]
     full = [b._full() for b in balls]
     xp = xp_of(*(a for f in full for a in f))
-    return Ball(*(xp.concatenate([f[i] for f in full], axis=axis) for i in range(3)), model)
+    out = Ball(*(xp.concatenate([f[i] for f in full], axis=axis) for i in range(3)), model)
+    if affine.any_part(*balls):
+        out.a = affine.stacked(balls, lambda vs: xp.concatenate(vs, axis=axis), [b.shape for b in balls])
+    return out
 
 
 def moveaxis(b: Ball, src, dst):
     xp = xp_of(b.m, b.r, b.e)
     m, r, e = b._full()
-    return Ball(xp.moveaxis(m, src, dst), xp.moveaxis(r, src, dst), xp.moveaxis(e, src, dst), b.model)
+    out = Ball(xp.moveaxis(m, src, dst), xp.moveaxis(r, src, dst), xp.moveaxis(e, src, dst), b.model)
+    return _with(out, b._part_map(lambda v: xp.moveaxis(v, src, dst)))
 
 
 def broadcast_to(b: Ball, shape):
     xp = xp_of(b.m, b.r, b.e)
     m, r, e = b._full()
-    return Ball(xp.broadcast_to(m, shape), xp.broadcast_to(r, shape), xp.broadcast_to(e, shape), b.model)
+    out = Ball(xp.broadcast_to(m, shape), xp.broadcast_to(r, shape), xp.broadcast_to(e, shape), b.model)
+    return _with(out, b._part_map(lambda v: xp.broadcast_to(v, shape)))
 
 
 def ones_like(b: Ball):

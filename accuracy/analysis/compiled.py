@@ -214,7 +214,7 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
                       f"on this CPU, more than the {LIBM_ULPS:g} the compiled analysis assumes: the numpy "
                       "engine gives the bound", RuntimeWarning, stacklevel=3)
         return None
-    model = dataclasses.replace(_ball.model(fmt, backend), compiled=True)
+    model = dataclasses.replace(_ball.model(fmt, backend), compiled=True, affine=False)
     a_na, a_nb, a_light, _, kk = shading._arguments(cfg, batch, fmt)
     arrays = [np.asarray(a, np.float64) for a in (a_na, a_nb, a_light)]
 

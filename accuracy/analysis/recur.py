@@ -184,10 +184,30 @@ def _probe(step, carry):
     return c1, c2, y
 
 
+def _settled(tree):
+    """Balls without their affine parts (``Ball.settled``), in a carry's nesting."""
+    if isinstance(tree, Ball):
+        return tree.settled()
+    if isinstance(tree, (tuple, list)):
+        return type(tree)(_settled(t) for t in tree)
+    return tree
+
+
+def _settling(step):
+    """The step with its carry and output settled: a recurrence carries its deviation in
+    its own split (below), and a scan's carry (the compiled analysis) holds no affine part,
+    so neither engine carries one across a step (``accuracy.analysis.affine``)."""
+    def settled_step(carry):
+        c, y = step(carry)
+        return _settled(c), _settled(y)
+    return settled_step
+
+
 def recur(step, init, length):
     """``carry, y = step(carry)`` ``length`` times on balls; the ys (a list of balls, or on
     traced balls one stacked ball, the loop a ``lax.scan``)."""
-    init = tuple(init)
+    init = _settled(tuple(init))
+    step = _settling(step)
     if (not NORM or COMPONENTWISE.get() or length == 0 or len(init) != 2
             or not any(isinstance(c, Ball) for c in init)):
         return componentwise(step, init, length)

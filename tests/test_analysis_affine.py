@@ -1,0 +1,140 @@
+"""The affine parts of the analysis's balls (accuracy.analysis.affine).
+
+- each rule encloses what it claims: for values drawn inside the operands' affine forms
+  (the symbols and the remainders at random points, the corners included), the exact
+  result of the operation (mpmath at 200 bits) lies within the result's affine form and
+  within its radius;
+- the affine parts only ever tighten: the bound with them is at most the plain balls', and
+  still above the measured error, on designs they were not looked at with (fresh seeds,
+  theta near pi and near sqrt(u), the light along Nt);
+- where they were built to help (slerp's and phong's normalizations) they do: a value
+  test that fails if the symbols stop reaching the dot products.
+"""
+
+import dataclasses
+import warnings
+
+import mpmath
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from accuracy import analysis, samples, shade, truth
+from accuracy.analysis import affine, ball as B
+from accuracy.dtypes import resolve
+
+# no rounding of the operations themselves (u = 0, d = 0 is admissible anyway): what is
+# left of the remainder is the rule's own terms and the float64 centres' rounding, so a
+# rule that drops a term fails here by far more than that
+MODEL = dataclasses.replace(B.model(resolve("float32"), "numpy"), u=0.0)
+CTX = mpmath.MPContext()
+CTX.prec = 200
+
+
+def _ball(m, g, rr, sym):
+    """A ball of centre m whose computed value is m + g eps_sym + [-rr, rr]."""
+    b = B.Ball(np.array([m]), np.array([abs(g) + rr]), np.zeros(1), MODEL)
+    b.a = affine.Aff({sym: np.array([g])}, np.array([rr]))
+    return b
+
+
+def _value(b, eps, t):
+    """A computed value the ball admits: eps per symbol, t in [-1, 1] of the remainder."""
+    v = CTX.mpf(float(b.m[0]))
+    for j, g in b.a.g.items():
+        v += CTX.mpf(float(np.ravel(g)[0])) * CTX.mpf(eps[j])
+    return v + CTX.mpf(t) * CTX.mpf(float(np.ravel(b.a.rr)[0]))
+
+
+def _inside(out, exact, eps):
+    """The rounding model admits d = 0, so the exact result is one of the computed values:
+    it must lie in the result's affine form and in its ball."""
+    m = CTX.mpf(float(out.m[0]))
+    lin = sum((CTX.mpf(float(np.ravel(g)[0])) * CTX.mpf(eps[j]) for j, g in out.a.g.items()), CTX.mpf(0))
+    dev = abs(exact - m - lin)
+    assert dev <= CTX.mpf(float(np.ravel(out.a.rr)[0])), (float(dev), float(np.ravel(out.a.rr)[0]))
+    assert abs(exact - m) <= CTX.mpf(float(out.r[0]))
+
+
+coef = st.floats(-1e-3, 1e-3, allow_nan=False)
+rem = st.floats(0, 1e-4, allow_nan=False)
+unit = st.floats(-1, 1, allow_nan=False)
+corner = st.sampled_from([-1.0, 1.0]) | unit
+
+
+@given(m1=st.floats(0.2, 3), m2=st.floats(-3, -0.2), g1=coef, g2=coef, g3=coef, r1=rem, r2=rem,
+       e0=corner, e1=corner, t1=corner, t2=corner, op=st.sampled_from(["add", "sub", "mul", "div"]))
+def test_arithmetic_rules_enclose_the_exact_result(m1, m2, g1, g2, g3, r1, r2, e0, e1, t1, t2, op):
+    x, y = _ball(m1, g1, r1, 0), _ball(m2, g2, r2, 1)
+    y.a.g[0] = np.array([g3])            # y shares x's symbol too
+    y.a._gs = None
+    y.r = np.array([abs(g2) + abs(g3) + r2])
+    eps = {0: e0, 1: e1}
+    xv, yv = _value(x, eps, t1), _value(y, eps, t2)
+    out = {"add": x + y, "sub": x - y, "mul": x * y, "div": x / y}[op]
+    exact = {"add": xv + yv, "sub": xv - yv, "mul": xv * yv, "div": xv / yv}[op]
+    _inside(out, exact, eps)
+
+
+@given(m=st.floats(-0.95, 0.95), g=st.floats(-1e-2, 1e-2), r=rem, e=corner, t=corner,
+       f=st.sampled_from(["acos", "cos", "sin", "sqrt"]))
+def test_function_rules_enclose_the_exact_result(m, g, r, e, t, f):
+    if f == "sqrt":
+        m = abs(m) + 0.05
+    x = _ball(m, g, r, 0)
+    xv = _value(x, {0: e}, t)
+    out = {"acos": B.acos, "cos": B.cos, "sin": B.sin, "sqrt": B.sqrt}[f](x)
+    if out.a is None or not np.isfinite(out.a.rr).all():
+        return                       # no affine part claimed (outside the domain): nothing to check
+    exact = {"acos": CTX.acos, "cos": CTX.cos, "sin": CTX.sin, "sqrt": CTX.sqrt}[f](xv)
+    _inside(out, exact, {0: e})
+
+
+def test_a_shared_symbol_cancels_where_a_radius_cannot():
+    x = _ball(2.0, 1e-3, 0.0, 0)
+    d = x - x * 1.0                       # the same error along both paths
+    assert np.all(d.r < 1e-6) and np.all(x.r == 1e-3)
+    plain = B.Ball(np.array([2.0]), np.array([1e-3]), np.zeros(1), MODEL)
+    assert np.all((plain - plain * 1.0).r >= 2e-3)
+    assert d.settled().a is None and np.array_equal(d.settled().r, d.r)
+
+
+def _design(dtype, name, n, seed):
+    na, nb, light, _ = samples.corners(dtype, name, n, seed=seed)
+    return na, nb, light
+
+
+@pytest.mark.parametrize("method", ["slerp", "phong", "gouraud", "demoivre", "chebyshev", "bishop-weimer"])
+@pytest.mark.parametrize("dtype,arith", [("float32", "numpy"), ("float32", "jax"), ("float64", "numpy"),
+                                         ("float16", "jax")])
+def test_affine_only_tightens_and_stays_sound(method, dtype, arith):
+    k = 16
+    prec = 212 if dtype == "float64" else 128
+    for i, name in enumerate(samples.CORNERS):
+        na, nb, light = _design(dtype, name, 6, 8101 + i)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                exact = truth.shade(method, na, nb, light, k, dtype=dtype, prec=prec)
+            except ValueError:
+                continue
+            got = shade(method, na, nb, light, k, dtype=dtype, backend=arith).astype(np.float64)
+            tight = analysis.bound(method, na, nb, light, k, dtype=dtype, backend=arith)
+            plain = analysis.bound(method, na, nb, light, k, dtype=dtype, backend=arith, affine=False)
+        err = np.abs(got - exact)
+        assert not (err > tight).any(), (method, dtype, arith, name)
+        fin = np.isfinite(plain)
+        assert np.all((tight <= plain * (1 + 1e-9))[fin]), (method, dtype, arith, name)
+
+
+@pytest.mark.parametrize("method,arith,gain", [("slerp", "numpy", 1.25), ("slerp", "jax", 1.25),
+                                               ("phong", "numpy", 1.1)])
+def test_affine_parts_tighten_the_direct_methods(method, arith, gain):
+    """The median over 40 random float32 scanlines (seed 8200, k = 16) of plain / affine
+    bound: 1.45 for slerp (both arithmetics) and 1.32 for phong when this was written."""
+    na, nb, light = _design("float32", "random", 40, 8200)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tight = analysis.bound(method, na, nb, light, 16, dtype="float32", backend=arith).max(-1)
+        plain = analysis.bound(method, na, nb, light, 16, dtype="float32", backend=arith, affine=False).max(-1)
+    assert np.median(plain / tight) >= gain
