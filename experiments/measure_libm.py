@@ -126,17 +126,26 @@ def _key(r):
 
 
 def same_implementations(a: dict, b: dict) -> bool:
-    """Whether two measurements were made on the same implementations: every record they
-    share (function, format, backend) names the same ``implementation``, and they share one."""
+    """Whether two measurements were made on the same implementations: they share a record
+    (function, format, backend; a measurement in the file is whole, so a run always does)
+    and every record they share names the same known ``implementation`` (one that cannot
+    be told, None, is no evidence)."""
     ia = {_key(r): r.get("implementation") for r in a["records"]}
     shared = [(ia[_key(r)], r.get("implementation")) for r in b["records"] if _key(r) in ia]
-    return bool(shared) and all(x == y for x, y in shared)
+    return bool(shared) and all(x is not None and x == y for x, y in shared)
+
+
+def _complete(meas: dict) -> bool:
+    keys = {_key(r) for r in meas["records"]}
+    return all((f, d, b) in keys for f in libm.FUNCTIONS for d in DTYPES for b in libm.BACKENDS)
 
 
 def merge(old: dict | None, new: dict) -> dict:
     """The schema-2 file with the measurement ``new`` in it: its records replace those of
     the measurement made on the same implementations (the rest of it kept), or it is
-    appended as another machine's. ``old`` of schema 1 is read as one measurement."""
+    appended as another machine's, which needs a whole run (every function, format and
+    backend: an analysis on that machine reads every record from it). ``old`` of schema 1
+    is read as one measurement."""
     kept = libm.measurements(old) if old else []
     for i, meas in enumerate(kept):
         if same_implementations(meas, new):
@@ -151,6 +160,9 @@ def merge(old: dict | None, new: dict) -> dict:
             kept[i] = merged
             break
     else:
+        if not _complete(new):
+            raise ValueError("a partial run (--functions, --dtypes) updates a machine's measurement; this "
+                             "machine has none in the file yet: measure every function, format and backend")
         kept.append(new)
     return {"schema": 2, "unit": UNIT, "bound": BOUND, "measurements": kept}
 

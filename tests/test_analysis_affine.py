@@ -28,12 +28,12 @@ from accuracy.dtypes import resolve
 # rule that drops a term fails here by far more than that
 MODEL = dataclasses.replace(B.model(resolve("float32"), "numpy"), u=0.0)
 CTX = mpmath.MPContext()
-CTX.prec = 200
+CTX.prec = 1200          # m + g eps + t rr of any float64s exactly (2^2 down to 2^-1074)
 
 
 def _ball(m, g, rr, sym):
     """A ball of centre m whose computed value is m + g eps_sym + [-rr, rr]."""
-    b = B.Ball(np.array([m]), np.array([abs(g) + rr]), np.zeros(1), MODEL)
+    b = B.Ball(np.array([m]), np.array([(abs(g) + rr) * (1 + 2.0 ** -50)]), np.zeros(1), MODEL)
     b.a = affine.Aff({sym: np.array([g])}, np.array([rr]))
     return b
 
@@ -90,10 +90,116 @@ def test_function_rules_enclose_the_exact_result(m, g, r, e, t, f):
     _inside(out, exact, {0: e})
 
 
+ROUNDED = B.model(resolve("float32"), "numpy")        # with the format's rounding
+
+
+def _vec(ms, gs, rrs, model):
+    """A ball of a vector, every entry on symbol 0: m_i + g_i eps_0 + [-rr_i, rr_i]."""
+    ms, gs, rrs = (np.asarray(v, np.float64) for v in (ms, gs, rrs))
+    b = B.Ball(ms, (np.abs(gs) + rrs) * (1 + 2.0 ** -50), np.zeros(ms.shape), model)
+    b.a = affine.Aff({0: gs}, rrs)
+    return b
+
+
+def _sample(b, eps, t):
+    """Admissible computed values of a vector ball, as mpf: eps for symbol 0, t[i] of rr_i."""
+    m, g, rr = (np.broadcast_to(np.asarray(v, np.float64), b.shape).ravel() for v in (b.m, b.a.g[0], b.a.rr))
+    return [CTX.mpf(float(mi)) + CTX.mpf(float(gi)) * eps + CTX.mpf(float(ti)) * CTX.mpf(float(ri))
+            for mi, gi, ri, ti in zip(m, g, rr, t)]
+
+
+def _encloses(out, values, eps):
+    m = np.ravel(np.asarray(out.m, np.float64))
+    g = np.broadcast_to(np.asarray(out.a.g.get(0, 0.0), np.float64), out.shape).ravel()
+    rr = np.broadcast_to(np.asarray(out.a.rr, np.float64), out.shape).ravel()
+    r = np.broadcast_to(np.asarray(out.r, np.float64), out.shape).ravel()
+    for i, v in enumerate(values):
+        assert abs(v - CTX.mpf(float(m[i])) - CTX.mpf(float(g[i])) * eps) <= CTX.mpf(float(rr[i])), (i, float(v))
+        assert abs(v - CTX.mpf(float(m[i]))) <= CTX.mpf(float(r[i])), i
+
+
+@given(a=st.lists(st.floats(-2, 2), min_size=2, max_size=2), b=st.lists(st.floats(-2, 2), min_size=2, max_size=2),
+       ga=st.lists(coef, min_size=2, max_size=2), gb=st.lists(coef, min_size=2, max_size=2),
+       ta=st.lists(corner, min_size=2, max_size=2), tb=st.lists(corner, min_size=2, max_size=2), eps=corner,
+       op=st.sampled_from(["where", "maximum", "minimum", "abs", "clamp", "stack", "concatenate", "getitem",
+                           "reshape", "moveaxis", "broadcast_to"]))
+def test_structural_rules_enclose_the_exact_result(a, b, ga, gb, ta, tb, eps, op):
+    x, y = _vec(a, ga, [1e-5, 2e-5], MODEL), _vec(b, gb, [3e-5, 1e-6], MODEL)
+    xv, yv = _sample(x, CTX.mpf(eps), ta), _sample(y, CTX.mpf(eps), tb)
+    if op == "where":
+        cond = x > y
+        out = B.where(cond, x, y)
+        # where the condition is decided its branch, else either: check both possibilities
+        t, f = np.broadcast_to(cond.maybe_true, x.shape), np.broadcast_to(cond.maybe_false, x.shape)
+        for pick in ([xi if ti else yi for xi, yi, ti in zip(xv, yv, t)],
+                     [yi if fi else xi for xi, yi, fi in zip(xv, yv, f)]):
+            _encloses(out, pick, CTX.mpf(eps))
+        return
+    out, exact = {
+        "maximum": lambda: (B.maximum(x, y), [max(p, q) for p, q in zip(xv, yv)]),
+        "minimum": lambda: (B.minimum(x, y), [min(p, q) for p, q in zip(xv, yv)]),
+        "abs": lambda: (abs(x), [abs(p) for p in xv]),
+        "clamp": lambda: (B.clamp_magnitude(x, 1.0), [max(min(p, 1), -1) for p in xv]),
+        "stack": lambda: (B.stack([x, y]), xv + yv),
+        "concatenate": lambda: (B.concatenate([x, y]), xv + yv),
+        "getitem": lambda: (x[1:], xv[1:]),
+        "reshape": lambda: (x.reshape(2, 1), xv),
+        "moveaxis": lambda: (B.moveaxis(B.stack([x, y]), 0, 1), [xv[0], yv[0], xv[1], yv[1]]),
+        "broadcast_to": lambda: (B.broadcast_to(x, (3, 2)), xv * 3),
+    }[op]()
+    _encloses(out, exact, CTX.mpf(eps))
+
+
+@given(m1=st.floats(0.2, 3), m2=st.floats(0.2, 3), g1=coef, g2=coef, e0=corner, t1=corner, t2=corner,
+       op=st.sampled_from(["add", "sub", "mul", "div", "sqrt", "cos"]))
+def test_the_format_rounding_reaches_the_remainder(m1, m2, g1, g2, e0, t1, t2, op):
+    """With the format's rounding on: the value rounded to float32 (an admissible computed
+    value) lies in the result's affine form, so the rounding's own terms are in rr."""
+    x, y = _ball(m1, g1, 1e-6, 0), _ball(m2, g2, 1e-6, 0)
+    x.model = y.model = ROUNDED
+    eps = {0: e0}
+    xv, yv = _value(x, eps, t1), _value(y, eps, t2)
+    out = {"add": lambda: x + y, "sub": lambda: x - y, "mul": lambda: x * y, "div": lambda: x / y,
+           "sqrt": lambda: B.sqrt(x), "cos": lambda: B.cos(x)}[op]()
+    exact = {"add": xv + yv, "sub": xv - yv, "mul": xv * yv, "div": xv / yv, "sqrt": CTX.sqrt(xv),
+             "cos": CTX.cos(xv)}[op]
+    if op in ("sqrt", "cos"):
+        # a library function may err by its declared ulps: the farthest such value
+        # (the value itself, not rounded again: the declared error is of the computed value)
+        ulps = ROUNDED.libm(op)[0]
+        step = CTX.mpf(2.0 ** (np.floor(np.log2(abs(float(exact)))) - 23))
+        _inside(out, exact + ulps * step * (1 if e0 >= 0 else -1), eps)
+        return
+    _inside(out, CTX.mpf(float(np.float32(float(exact)))), eps)
+
+
+def test_an_undefined_radius_stays_undefined():
+    r = np.array([np.nan, 1.0, np.inf])
+    part = affine.Aff({0: np.array([1e-3, 1e-3, 1e-3])}, np.zeros(3))
+    got = affine.tightened(r, part)
+    assert np.isnan(got[0]) and got[1] == pytest.approx(1e-3) and got[2] == pytest.approx(1e-3)
+    x = _vec([np.nan, 0.5], [1e-3, 1e-3], [0.0, 0.0], MODEL)
+    c = B.clamp_magnitude(x, 1.0)          # the NaN centre moved to 0: its part no longer holds
+    assert c.a.g[0][0] == 0 and np.array_equal(c.a.rr[:1], c.r[:1], equal_nan=True) and c.a.g[0][1] == 1e-3
+    assert not np.isfinite((c + 0.5).r[0]) and not np.isfinite((c / 3.0).r[0])
+
+
+def test_a_scanline_alone_and_in_a_batch_get_the_same_bound():
+    """The symbols are per scanline: nothing in the pipeline mixes two scanlines, so each
+    scanline's bound is the same alone as in a batch (bit for bit)."""
+    na, nb, light = _design("float32", "random", 5, 8300)
+    for method in ("slerp", "phong", "demoivre"):
+        together = analysis.bound(method, na, nb, light, 8, dtype="float32", backend="numpy")
+        for i in range(5):
+            alone = analysis.bound(method, na[i:i + 1], nb[i:i + 1], light[i:i + 1], 8, dtype="float32",
+                                   backend="numpy")
+            assert np.array_equal(alone[0], together[i]), (method, i)
+
+
 def test_a_shared_symbol_cancels_where_a_radius_cannot():
     x = _ball(2.0, 1e-3, 0.0, 0)
     d = x - x * 1.0                       # the same error along both paths
-    assert np.all(d.r < 1e-6) and np.all(x.r == 1e-3)
+    assert np.all(d.r < 1e-6) and np.all(x.r >= 1e-3)
     plain = B.Ball(np.array([2.0]), np.array([1e-3]), np.zeros(1), MODEL)
     assert np.all((plain - plain * 1.0).r >= 2e-3)
     assert d.settled().a is None and np.array_equal(d.settled().r, d.r)

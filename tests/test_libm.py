@@ -153,26 +153,35 @@ def test_measurements_merge_by_implementation():
     of them, or a partial run's); a schema-1 file reads as one measurement."""
     ml = _measure_libm()
 
-    def meas(impl, fns, value, date="d"):
-        recs = [{"function": f, "dtype": "float32", "backend": "numpy", "implementation": {"cpu": impl},
-                 "max_ulps_normal": value} for f in fns]
-        return {"date": date, "config": {}, "seconds": 1.0, "machine": {"cpu": impl}, "records": recs}
+    def meas(impl, fns, value, date="d", dtypes=DTYPES, backends=libm.BACKENDS):
+        recs = [{"function": f, "dtype": d, "backend": b, "implementation": {"cpu": impl} if impl else None,
+                 "max_ulps_normal": value} for f in fns for d in dtypes for b in backends]
+        return {"date": date, "config": {}, "seconds": 1.0, "machine": {"cpu": impl or "?"}, "records": recs}
 
-    a = meas("avx2", ["acos", "cos"], 1.0)
+    every = list(libm.FUNCTIONS)
+    a = meas("avx2", every, 1.0)
     old = {"schema": 1, "unit": "u", "bound": "b", **a}
     assert libm.measurements(old) == [a]
-    two = ml.merge(old, meas("avx512", ["acos", "cos"], 2.0))
+    two = ml.merge(old, meas("avx512", every, 2.0))
     assert [m["machine"]["cpu"] for m in two["measurements"]] == ["avx2", "avx512"] and two["schema"] == 2
     # the same implementations, every record: replaced
-    again = ml.merge(two, meas("avx512", ["acos", "cos"], 3.0, date="e"))
+    again = ml.merge(two, meas("avx512", every, 3.0, date="e"))
     assert len(again["measurements"]) == 2 and again["measurements"][1]["date"] == "e"
-    assert [r["max_ulps_normal"] for r in again["measurements"][1]["records"]] == [3.0, 3.0]
-    # a partial run: its record replaced, the rest kept, the update noted
-    part = ml.merge(again, meas("avx512", ["cos"], 4.0, date="f"))
+    assert {r["max_ulps_normal"] for r in again["measurements"][1]["records"]} == {3.0}
+    # a partial run: its records replaced, the rest kept, the update noted
+    part = ml.merge(again, meas("avx512", ["cos"], 4.0, date="f", dtypes=["float32"]))
     m = part["measurements"][1]
-    assert {r["function"]: r["max_ulps_normal"] for r in m["records"]} == {"acos": 3.0, "cos": 4.0}
+    got = {(r["function"], r["dtype"], r["backend"]): r["max_ulps_normal"] for r in m["records"]}
+    assert got[("cos", "float32", "numpy")] == got[("cos", "float32", "jax")] == 4.0
+    assert got[("acos", "float32", "numpy")] == got[("cos", "float16", "jax")] == 3.0
     assert m["date"] == "e" and m["partial_updates"][0]["date"] == "f"
     assert part["measurements"][0] == a
+    # an implementation that cannot be told (None) is no evidence of the same machine; and a
+    # new machine's measurement must be whole
+    unknown = ml.merge(again, meas(None, every, 6.0))
+    assert len(unknown["measurements"]) == 3
+    with pytest.raises(ValueError, match="partial run"):
+        ml.merge(again, meas("arm64", ["cos"], 7.0))
 
 
 @pytest.mark.parametrize("function", ["acos", "cos", "sin"])

@@ -105,8 +105,12 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     beside the balls' radii (``accuracy.analysis.affine``: where an error reaches the result
     along paths that cancel, it is not counted twice), which tightens the bound of the
     direct methods (median over random float32 scanlines: slerp 1.45x, phong 1.32x) and
-    costs them 1.5-1.7x the time; ``False`` gives the plain balls' bound. The compiled engine never carries them (its programs would compile three
-    to four times longer): ``engine="jit"`` is the ``affine=False`` bound.
+    costs them 1.5-1.7x the time; ``False`` gives the plain balls' bound (``by_operation``
+    splits whichever was asked). A directional light's only: the point-light analysis
+    carries no symbols. The compiled engine never carries them (its programs would
+    compile three to four times longer): where ``engine="jit"`` applies it gives the
+    ``affine=False`` bound, and where it does not, numpy's engine gives the bound with
+    ``affine`` as asked.
     """
     if engine not in ENGINES:
         raise ValueError(f"engine: unknown engine {engine!r}; valid: {', '.join(ENGINES)}")

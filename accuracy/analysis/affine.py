@@ -39,7 +39,10 @@ nonlinear remainder bounded as in Taylor models (Makino & Berz 2003).
 
 A symbol is one value per scanline: the pipeline never combines two scanlines, so no
 sum runs over a symbol's copies; the components of a vector share their norm's symbol,
-which is what makes the signs count.
+which is what makes the signs count. That needs the three divisions v_i / s to use one
+computed s, as numpy does and XLA does (it computes the norm once and broadcasts it; a
+recomputation would give the same value, and no fast-math flag rewrites the division:
+``accuracy.analysis.ASSUMPTIONS``).
 """
 
 from __future__ import annotations
@@ -51,7 +54,7 @@ import numpy as np
 from .rounding import xp_of
 
 _IDS = itertools.count()
-COEF = 2.0 ** -51        # a coefficient's own float64 roundings, an operation (``combine``)
+U64 = 2.0 ** -53         # float64's unit roundoff: the coefficients' own roundings (``combine``)
 
 
 class Aff:
@@ -99,8 +102,9 @@ def _f64(x):
 def combine(terms, extra=0.0) -> Aff:
     """sum c_i A_i for signed coefficients c_i (arrays or numbers) and parts A_i, with
     ``extra`` added to the remainder. The coefficients' own float64 roundings go into it
-    too: per symbol fl(sum_i fl(c_i g_ij)) errs by at most 2.01 u64 sum_i |c_i g_ij|, so
-    2^-51 sum_i |c_i| sum_j |g_ij| covers every symbol (a coefficient 1 is exact)."""
+    too: per symbol, the cast of c_i to float64 (from a long double centre), the product
+    and the n - 1 sums err by at most (n + 1.01) u64 sum_i |c_i g_ij| (Higham, eq. 3.5),
+    so (n + 2) u64 sum_i |c_i| sum_j |g_ij| covers every symbol."""
     g: dict = {}
     rr = _f64(extra) if not isinstance(extra, float) else extra
     own = 0.0
@@ -117,7 +121,7 @@ def combine(terms, extra=0.0) -> Aff:
         if A.g:
             own = own + ac * A.gs()
     if g:
-        rr = rr + COEF * own
+        rr = rr + (len(terms) + 2) * U64 * own
     return Aff(g, rr)
 
 
@@ -172,4 +176,5 @@ def tightened(r, aff):
         return r
     xp = xp_of(r, aff.rr, *aff.g.values())
     R = aff.radius() * (1.0 + 2.0 ** -48)
-    return xp.fmin(r, R)
+    # fmin keeps r where R is NaN; an undefined r (NaN: no bound) stays undefined
+    return xp.where(xp.isnan(r), r, xp.fmin(r, R))

@@ -162,7 +162,8 @@ def is_per_step(label: str) -> bool:
 
 
 def attribute(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="acos", eps=0.0,
-              fallback="constant", view=None, shininess=None, normalize=True, groups=None) -> Attribution:
+              fallback="constant", view=None, shininess=None, normalize=True, groups=None,
+              affine=True) -> Attribution:
     """The bound of ``analysis.bound`` with these arguments and its parts by operation.
 
     ``groups``: {name: select(label) -> bool} gives the parts of groups of labels instead
@@ -170,7 +171,8 @@ def attribute(method, na, nb, light, k, *, dtype="float32", backend="jax", setup
     ``{"per-step": is_per_step, "constants": lambda l: not is_per_step(l)}``."""
     from . import bound
 
-    kw = dict(dtype=dtype, backend=backend, setup=setup, eps=eps, fallback=fallback, normalize=normalize)
+    kw = dict(dtype=dtype, backend=backend, setup=setup, eps=eps, fallback=fallback, normalize=normalize,
+              affine=affine)
     b = bound(method, na, nb, light, k, view=view, shininess=shininess, **kw)   # refuses a view
     if groups is not None:
         parts = {g: bound(method, na, nb, light, k, _only=_Only(select=sel), **kw) for g, sel in groups.items()}

@@ -266,24 +266,23 @@ class Ball:
         amc = am
         am = am.astype(np.float64, copy=False)      # rounded to nearest: within the UP margin
         amu = am * uc
-        rn = r + amu
+        en = amu + e if rounded else e + 0.0
+        own = amu                                   # this operation's own terms, added to r
         if u:
             # (1 + u_c) rounds to 1 in float64: UP's margin covers the centre's rounding
-            rn = _acc(rn, u * binade((am + rs) * UP))
-        en = _acc(amu, e) if rounded else e + 0.0
+            own = _acc(own, u * binade((am + rs) * UP))
         if low.any():
             nonzero = (amc > 0) | (rs > 0)
-            rn = _acc(rn, np.where(low & nonzero, tiny, 0.0))
+            own = _acc(own, np.where(low & nonzero, tiny, 0.0))
         # the centre's subnormal spacing where it underflows (a power-of-two scaling is
         # exact above that)
         sub = amc < self.model.tiny_c
         if sub.any():
             c = np.where(sub, float(max(self.model.sub_c, 2.0 ** -1074)), 0.0)
-            rn, en = _acc(rn, c), _acc(en, c)
-        out = Ball._of(m, None, _up_own(en), self.model)
+            own, en = _acc(own, c), _acc(en, c)
+        out = Ball._of(m, _up_own(r + own), _up_own(en), self.model)
         if aff is not None:
-            out.a = affine.Aff(aff.g, _up(aff.rr + (rn - r)))     # this rounding's terms
-        out.r = _up_own(rn)
+            out.a = affine.Aff(aff.g, _up(aff.rr + own))            # the same terms
         return out
 
     def _round_traced(self, xp, m, r, e, rounded, kind, slack=None, aff=None):
@@ -300,19 +299,19 @@ class Ball:
         # two float64 roundings where the model has one
         uc = (self.model.uc * (2 if kind == "div" else 1)) if rounded else 0.0
         amu = am * uc
-        rn = r + amu
+        own = amu
         rs = r if slack is None else r + slack
         if u:
-            rn = rn + u * binade((am + rs) * UP)
+            own = own + u * binade((am + rs) * UP)
         en = amu + e if rounded else e
         low = am <= (rs + tiny) * UP
-        rn = rn + xp.where(low & ((am > 0) | (rs > 0)), tiny, 0.0)
+        own = own + xp.where(low & ((am > 0) | (rs > 0)), tiny, 0.0)
         # the centre's underflow: its subnormal spacing in numpy; here its smallest normal,
         # which a flush to zero cannot erase (``_up_traced``)
         c = xp.where(am < self.model.tiny_c, self.model.sub_c, 0.0)
-        out = Ball._of(m, _up(rn + c), _up(en + c), self.model)
+        out = Ball._of(m, _up(r + own + c), _up(en + c), self.model)
         if aff is not None:
-            out.a = affine.Aff(aff.g, _up(aff.rr + (rn + c - r)))
+            out.a = affine.Aff(aff.g, _up(aff.rr + own + c))
         return out
 
     def __add__(self, other):

@@ -69,7 +69,7 @@ def _taylor(x: Ball, slope, curvature):
     with np.errstate(invalid="ignore", over="ignore"):
         ok = xp.isfinite(curvature) & xp.isfinite(slope)
         s = xp.where(ok, slope, 0.0)
-        extra = xp.where(ok, (0.5 * curvature * x.r * x.r + 2.0 ** -40 * xp.abs(s) * x.a.gs()) * UP, np.inf)
+        extra = xp.where(ok, (0.5 * curvature * x.r * x.r + 2.0 ** -40 * xp.abs(s) * x.a.radius()) * UP, np.inf)
     return affine.combine([(s, x.a)], extra=extra)
 
 def sqrt(x: Ball) -> Ball:
@@ -82,7 +82,8 @@ def sqrt(x: Ball) -> Ball:
     aff = None
     if x.a is not None:
         # sqrt' = 1 / (2 sqrt(m)); |sqrt''| = 1 / (4 x^(3/2)), largest at x's lower end
-        lo = (x.m - x.r).astype(np.float64) if xp is np else x.m - x.r
+        # (rounded down: one subtraction, within a relative 2^-52 of it)
+        lo = ((x.m - x.r).astype(np.float64) if xp is np else x.m - x.r) * (1 - 2.0 ** -50)
         with np.errstate(divide="ignore", invalid="ignore"):
             slope = xp.where(x.m > 0, 0.5 / xp.where(x.m > 0, m, 1.0), np.inf).astype(np.float64)
             curv = xp.where(lo > 0, 0.25 / (xp.where(lo > 0, lo, 1.0) ** 1.5), np.inf)
@@ -96,7 +97,10 @@ def acos(x: Ball) -> Ball:
     m = xp.arccos(c)
 
     def spread(w):
-        lo, hi = xp.clip(x.m - w, -1.0, 1.0), xp.clip(x.m + w, -1.0, 1.0)
+        # the end points rounded outward (acos is steep near +-1, where a rounding of m - w
+        # to nearest would move acos(m - w) by more than the centres' margin)
+        lo = xp.clip(xp.nextafter(x.m - w, -np.inf), -1.0, 1.0)
+        hi = xp.clip(xp.nextafter(x.m + w, np.inf), -1.0, 1.0)
         return xp.maximum(xp.arccos(lo) - m, m - xp.arccos(hi))
 
     aff = None
@@ -104,13 +108,16 @@ def acos(x: Ball) -> Ball:
         # acos' = -1 / sqrt((1 - |m|)(1 + |m|)) (1 - |m| exact for |m| >= 1/2);
         # |acos''(x)| = |x| / (1 - x^2)^(3/2), largest at the ball's largest |x|
         am = xp.abs(x.m)
-        top = xp.maximum(xp.abs(x.m - x.r), xp.abs(x.m + x.r))
         with np.errstate(divide="ignore", invalid="ignore"):
             inside = am < 1
             slope = xp.where(inside, -1.0 / xp.sqrt(xp.where(inside, (1 - am) * (1 + am), 1.0)), np.inf)
-            ok = top < 1
-            t = xp.where(ok, top, 0.0)
-            curv = xp.where(ok, t / ((1 - t) * (1 + t)) ** 1.5, np.inf)
+            # the ball's largest |x| is top = |m| + r; d <= 1 - top rounded down (1 - |m| is
+            # exact from |m| >= 1/2, the subtraction of r within a relative 2^-52), and
+            # top / (1 - top^2)^(3/2) <= (1 - d) / (d (2 - d))^(3/2)
+            d = ((1 - am) - x.r) * (1 - 2.0 ** -50)
+            ok = d > 0
+            dd = xp.where(ok, d, 1.0)
+            curv = xp.where(ok, (1 - dd) / (dd * (2 - dd)) ** 1.5, np.inf)
         if xp is np:
             slope, curv = slope.astype(np.float64), curv.astype(np.float64)
         aff = _taylor(x, slope, curv * (1 + 2.0 ** -40))
@@ -221,8 +228,9 @@ def clamp_magnitude(b: Ball, bound: float) -> Ball:
     cap = bound + xp.abs(m)
     out = Ball(m, xp.minimum(b.r + shift, cap), xp.minimum(b.e + shift, cap), b.model)
     if b.a is not None:
-        # the part holds about the old centre: kept where the centre did not move
-        moved = shift > 0
+        # the part holds about the old centre: kept where the centre did not move (a NaN
+        # centre moved)
+        moved = ~(shift == 0)
         out.a = affine.Aff({j: xp.where(moved, 0.0, v) for j, v in b.a.g.items()},
                            xp.where(moved, out.r, b.a.rr))
     return out
