@@ -125,11 +125,6 @@ def combine(terms, extra=0.0) -> Aff:
     return Aff(g, rr)
 
 
-def scaled(c, A: Aff, extra=0.0) -> Aff:
-    """c A (+ extra in the remainder)."""
-    return combine([(c, A)], extra)
-
-
 def symbol(b):
     """b with its computed deviation carried as a new symbol: g = r, rr = 0 (a value shared
     by every component of a vector; one a scanline). The ball is otherwise unchanged."""
