@@ -72,6 +72,7 @@ def _taylor(x: Ball, slope, curvature):
         extra = xp.where(ok, (0.5 * curvature * x.r * x.r + 2.0 ** -40 * xp.abs(s) * x.a.radius()) * UP, np.inf)
     return affine.combine([(s, x.a)], extra=extra)
 
+
 def sqrt(x: Ball) -> Ball:
     xp = xp_of(x.m, x.r, x.e)
     m = xp.sqrt(xp.maximum(x.m, 0.0))
@@ -128,13 +129,13 @@ def _sincos(x: Ball, f, df, function):
     xp = xp_of(x.m, x.r, x.e)
     f, df = getattr(xp, f), getattr(xp, df)
     m = f(x.m)
-    slope = xp.abs(df(x.m))
+    d = df(x.m)
+    slope = xp.abs(d)
     r = slope * x.r + 0.5 * x.r * x.r
     e = slope * x.e + 0.5 * x.e * x.e
     aff = None
     if x.a is not None:
         # cos' = -sin, sin' = cos; |f''| <= 1
-        d = df(x.m)
         signed = (-d if function == "cos" else d)
         if xp is np:
             signed = signed.astype(np.float64)

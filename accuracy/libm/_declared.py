@@ -377,10 +377,16 @@ def declared_ulps(function: str, dtype, backend: str) -> float:
     (``implementation``: numpy's dispatch, the C library, jaxlib), where one was; else the
     largest ``declared_ulps_elsewhere`` of the measurements, which the documented worst
     cases bound."""
+    return _declared(function, dtype, backend, "declared_ulps", "declared_ulps_elsewhere")
+
+
+def _declared(function, dtype, backend, key: str, elsewhere: str) -> float:
+    """``key`` of the measurement made on the implementation this process runs, else the
+    largest ``elsewhere`` (or ``key``) of any measurement."""
     here = _here(function, dtype, backend)
     if here is not None:
-        return float(here["declared_ulps"])
-    return max(float(r.get("declared_ulps_elsewhere", r["declared_ulps"])) for r in _records_of(function, dtype, backend))
+        return float(here[key])
+    return max(float(r.get(elsewhere, r[key])) for r in _records_of(function, dtype, backend))
 
 
 def measured_here(function: str, dtype, backend: str) -> bool:
@@ -402,7 +408,4 @@ def in_force(dtype, backend: str) -> str:
 def declared_abs_floor(function: str, dtype, backend: str) -> float:
     """The absolute floor beside ``declared_ulps`` (nonzero where subnormals are flushed):
     the measured implementation's where it runs here, else the largest of any."""
-    here = _here(function, dtype, backend)
-    if here is not None:
-        return float(here["declared_abs_floor"])
-    return max(float(r["declared_abs_floor"]) for r in _records_of(function, dtype, backend))
+    return _declared(function, dtype, backend, "declared_abs_floor", "declared_abs_floor")
