@@ -210,7 +210,7 @@ def test_a_division_inside_a_recurrence_step_is_checked_too():
     # a scan's body collects its own divisor checks and returns them (no tracer leaks out)
     import jax
 
-    from accuracy.analysis import ball as B
+    from accuracy.analysis import ball as B, radii
     mdl = B.model(FORMATS["float32"], "jax")
     import dataclasses
     mdl = dataclasses.replace(mdl, compiled=True)
@@ -222,11 +222,11 @@ def test_a_division_inside_a_recurrence_step_is_checked_too():
             x, y = s
             return (x / cb, y * cb), x
         checks, lin = [], []
-        t1, t2 = B.DIVISORS.set(checks), recur.CHECKS.set(lin)
+        t1, t2 = radii.DIVISORS.set(checks), recur.CHECKS.set(lin)
         try:
             out = recur.recur(step, (B.Ball.exact(x0, mdl), B.Ball.exact(x0, mdl)), 5)
         finally:
-            B.DIVISORS.reset(t1)
+            radii.DIVISORS.reset(t1)
             recur.CHECKS.reset(t2)
         return out.r, jax.numpy.all(jax.numpy.stack(checks))
     with jax.enable_x64(True):

@@ -24,7 +24,7 @@ error on every case of the bounds sweep):
 The blocked and prefix orders of De Moivre (complex products on componentwise balls: a
 rotated box boxed again) and phong (L.N / |N| with independent balls, N's radial error
 counted twice) are looser in the analysis by construction too, but since each operation's
-rounding is taken in its sharp form (``ball.binade``: u times the binade, not u |x|) the
+rounding is taken in its sharp form (``radii.binade``: u times the binade, not u |x|) the
 analysis lies below their closed forms on this design (smallest: 0.9992x within the
 slack for blocked and prefix, float64 at theta = 4e-8; 1.17x for phong); the bounds sweep
 counts, on its larger design, where it still does not (``closed_below_analysis``).

@@ -16,6 +16,7 @@ import numpy as np
 from ..backends import Backend
 from . import affine
 from . import ball as B
+from . import radii
 from .ball import Ball, Cond
 
 
@@ -39,7 +40,7 @@ class BallOps:
         r = abs(float(Fraction(rounded) - exact))
         if self.model.only is not None and not self.model.only.counts("const"):
             r = e = 0.0                      # its own error left out (attribution)
-        return Ball(m, r * B.UP, e * B.UP, self.model)
+        return Ball(m, r * radii.UP, e * radii.UP, self.model)
 
     def pi(self) -> Ball:
         import math
@@ -129,7 +130,7 @@ def lookup_exact(values, index, size=None):
         return out + slack
     r_out = spread(comp, r, 0.0)
     e_out = spread(exact, e, slack_e)
-    return Ball(centre, B._up(r_out), B._up(e_out), model)
+    return Ball(centre, radii._up(r_out), radii._up(e_out), model)
 
 
 def namespace(model: B.Model):

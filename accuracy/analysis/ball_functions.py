@@ -22,7 +22,8 @@ import numpy as np
 SQRT3 = math.sqrt(3.0)
 
 from . import affine
-from .ball import UP, Ball, Cond, _report_divisor, _up, _with, binade
+from .ball import Ball, Cond, _with
+from .radii import UP, _report_divisor, _up, binade
 from .conditions import _cond
 from .rounding import xp_of
 

@@ -23,12 +23,12 @@ the side of the bound:
   a / (b c) (as many). A centre's division is taken with twice float64's unit roundoff,
   and the margin for a library function's centre and end points is 16 float64 units
   (``ball_functions._libm_round``: at least 8 ulps for two evaluations, against 4 for
-  glibc's in numpy). The radii's expressions are rounded up by ``ball.UP``, far above
+  glibc's in numpy). The radii's expressions are rounded up by ``radii.UP``, far above
   any of this;
 - XLA on CPU compiles under the LLVM attribute ``denormal-fp-math = preserve-sign``, so
   a float64 subnormal may read as zero, and a radius of zero means "exact" (no
   underflow term follows). Every positive radius is held at 2^-1022 or more
-  (``ball._up_traced``), and the centres' underflow unit is the smallest normal, not the
+  (``radii._up_traced``), and the centres' underflow unit is the smallest normal, not the
   subnormal spacing (``Model.sub_c``, ``ball_functions._sub``). What a flush can still
   drop is a term below 2^-1022 inside one expression. Where that makes a radius r (the
   computed value's) zero, the unrounded result it bounds lies within a few 2^-1022 of a
@@ -42,7 +42,7 @@ the side of the bound:
   away from zero by 2^-200, as the normalized inputs, k and the angles' sines here are.
   Both are checked at run time: XLA's float64 functions against mpmath on fixed arguments
   once a process (``xla_libm_errors``, within ``LIBM_ULPS``), and every divisor's gap
-  returned by the program (``ball.DIVISORS``); where either fails, a warning, and the
+  returned by the program (``radii.DIVISORS``); where either fails, a warning, and the
   numpy engine gives the bound;
 - the checks ``recur`` makes of a step (linear in its carry, no constant term) cannot
   stop a traced program: they are returned beside the bound (``recur.CHECKS``), and where
@@ -74,6 +74,7 @@ import numpy as np
 
 from .. import shading
 from . import ball as _ball
+from . import radii as _radii
 from . import recur as _recur
 from .arith import BallOps, backend as ball_backend
 
@@ -83,7 +84,7 @@ LIBM_ULPS = 4.0          # what the centres' margin assumes of XLA's float64 fun
 
 
 class _NotAssumed(Exception):
-    """A divisor ball within ``ball.TINY_DIVISOR`` of zero: the compiled engine's bound is not one."""
+    """A divisor ball within ``radii.TINY_DIVISOR`` of zero: the compiled engine's bound is not one."""
 
 
 def _sample_arguments():
@@ -175,18 +176,18 @@ def _built(cfg, model, use_fallback, componentwise, norm):
         args = [_ball.Ball.exact(a, model) for a in (na, nb, light)]
         checks, gaps = [], []
         token, token_c = _recur.CHECKS.set(checks), _recur.COMPONENTWISE.set(componentwise)
-        token_d = _ball.DIVISORS.set(gaps)
+        token_d = _radii.DIVISORS.set(gaps)
         try:
             out, _ = shading.compute(cfg_, *args, None, k, eps, None, bk=bk, ops=ops)
         finally:
             _recur.CHECKS.reset(token)
             _recur.COMPONENTWISE.reset(token_c)
-            _ball.DIVISORS.reset(token_d)
+            _radii.DIVISORS.reset(token_d)
         # (S, steps+1): diffuse; FLUSH absolute for the smallest bounds, 2^-50 relative above
         # (an absolute 2^-800 is lost in the rounding of any bound above 2^-747)
         b = out.bound()[0] * (1 + 2.0 ** -50) + FLUSH
         ok = jnp.all(jnp.stack([jnp.asarray(c, bool) for c in checks])) if checks else jnp.asarray(True)
-        # every divisor ball's gap from zero (``ball.DIVISORS``)
+        # every divisor ball's gap from zero (``radii.DIVISORS``)
         assumed = jnp.all(jnp.stack([jnp.asarray(g, bool) for g in gaps])) if gaps else jnp.asarray(True)
         return b, ok, assumed
 

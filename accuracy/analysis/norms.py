@@ -53,7 +53,7 @@ def _sanitize(x):
     xp = xp_of(x)
     x = xp.asarray(x, np.float64)
     if xp is not np:
-        from .ball import _up_traced
+        from .radii import _up_traced
 
         return _up_traced(xp, x)
     if xp.isnan(x.sum()):

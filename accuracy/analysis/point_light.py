@@ -33,6 +33,7 @@ from .. import inputs
 from ..dtypes import resolve as resolve_dtype
 from ..point_light import kernels, methods, pipeline
 from . import ball as B
+from . import radii
 from .arith import BallOps, backend as ball_backend
 
 U64 = 2.0 ** -53
@@ -79,7 +80,7 @@ class PointLightOps(BallOps):
                     out = out + g2 * 1.5 * y_hi + g4 * 0.5 * q_hi * y_hi ** 3 \
                         + 8 * tiny * (1 + y_hi * (1 + q_hi + y_hi * y_hi))
             ok = (y_lo > 0) & (q_lo > 0) & np.isfinite(out)
-            return np.where(ok, B._up(out), np.inf)
+            return np.where(ok, radii._up(out), np.inf)
 
         r = np.minimum(plain.r, spread(yr, qr, True))
         e = np.minimum(plain.e, spread(ye, qe, False))

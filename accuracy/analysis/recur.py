@@ -119,12 +119,12 @@ def componentwise(step, init, length):
 
 def _scan(f, carry, length):
     """``lax.scan`` of ``f(carry) -> (carry, y)``. The divisor checks the compiled analysis
-    collects while tracing (``ball.DIVISORS``) are made inside the body, returned as one of
+    collects while tracing (``radii.DIVISORS``) are made inside the body, returned as one of
     its outputs and joined outside: a tracer of the body never leaves it."""
     import jax
     import jax.numpy as jnp
 
-    from .ball import DIVISORS
+    from .radii import DIVISORS
 
     outer = DIVISORS.get()
     if outer is None:

@@ -32,7 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ball import Ball, _is_pow2, _up
+from .ball import Ball, _is_pow2
+from .radii import _up
 from .rounding import xp_of
 
 
@@ -40,7 +41,7 @@ def _lin(x):
     """A bound on |lin| as computed: in numpy as it is (a few float64 roundings below the
     margins of its two uses, the binade's ``UP`` and ``recur``'s rounding up of the whole
     radius; a NaN, from inf * 0, reads there as inf), traced held at the compiled
-    analysis's radii's floor (``ball._up_traced``)."""
+    analysis's radii's floor (``radii._up_traced``)."""
     return x if xp_of(x) is np else _up(x)
 
 
