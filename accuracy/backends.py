@@ -102,6 +102,10 @@ def _no_native(name, params, steps):
     return None
 
 
+def _value(x):
+    return x
+
+
 def _jax_native(name, params, steps):
     from . import native
 
@@ -115,6 +119,10 @@ class Backend:
     recur: Callable
     rounded_ratio: Callable   # (numerator, denominator, Format) -> quotient rounded once to Format
     native: Callable = _no_native
+    # a value a kernel uses along several paths (Phong's N(t), in its dot product and its
+    # norm): the rounding-error analysis carries its error as a signed symbol
+    # (``accuracy.analysis.affine``); the value itself in the array arithmetics
+    shared: Callable = _value
 
     def cast(self, x, fmt: Format):
         return self.xp.asarray(x).astype(fmt.np_dtype)

@@ -43,9 +43,9 @@ class ArrayOps:
 
     @staticmethod
     def shared(x):
-        """A value every component of a vector shares (the norm it is divided by): the
-        rounding-error analysis carries its error as one signed symbol
-        (``accuracy.analysis.affine``); the value itself, here."""
+        """A value computed once and used along several paths (the norm a vector is divided
+        by, c = Na . Nb, theta): the rounding-error analysis carries its error as a signed
+        symbol (``accuracy.analysis.affine``); the value itself, here."""
         return x
 
     def to_int(self, x):

@@ -65,7 +65,7 @@ def cross3(a, b, xp):
 def geometry(na, nb, ops) -> Geometry:
     """Eqs. (2), (5)-(9) for array arithmetics (numpy, jax): vectors of shape (..., 3)."""
     xp = ops.xp
-    c = ops.minimum(ops.maximum(dot3(na, nb), -1.0), 1.0)
+    c = ops.shared(ops.minimum(ops.maximum(dot3(na, nb), -1.0), 1.0))
     nu = nb - c[..., None] * na
     s = ops.sqrt(dot3(nu, nu))
     positive = s > 0
@@ -116,6 +116,7 @@ def asin_series(n_terms: int):
 # -- angle setups ---------------------------------------------------------------------
 
 def _from_theta(theta, k, ops, ratio, cos, sin):
+    theta = ops.shared(theta)
     phi = ratio(theta, k)
     half = phi * ops.const(Fraction(1, 2))
     return Angles(theta, phi, cos(phi), sin(phi), sin(half))

@@ -9,8 +9,9 @@ fallback; other calls are not checked.
 The check is cheap on the common path: the cosines where the bound is within the limit
 are found once per (method, format, arithmetic, k) on a dense theta grid
 (``usable_cosines``); per call a scanline is a suspect only where cos(theta) lies
-outside them, and only the suspects have their bound evaluated, at the exact angle of
-their rounded normals (``samples.rounded_theta``). On the jax backend the compiled
+outside them (in float32, with a margin), then where its float64 cosine is too, and
+only those have their bound evaluated, at the exact angle of their rounded normals
+(``samples.rounded_theta``). On the jax backend the compiled
 program marks the suspects itself (``checked``, with ``prefilter``'s wider range), and
 only those rows are looked at here.
 """
@@ -25,6 +26,7 @@ import numpy as np
 from . import inputs, methods, samples
 
 MARGIN = 1e-5     # cos(theta) computed in float32 from the rounded normals is within 1e-6
+EXACT_MARGIN = 1e-12     # and in float64, within 1e-15 (``_inside``)
 
 
 class UnusableWarning(UserWarning):
@@ -79,6 +81,20 @@ def prefilter(method, fmt, backend, setup, eps, kmax) -> tuple[float, float]:
     return usable[0] + 2 * MARGIN, (usable[1] - 2 * MARGIN if usable[1] < 1.0 else np.inf)
 
 
+def _inside(na, nb, usable) -> np.ndarray:
+    """Whether cos(theta) of the rounded normals lies inside ``usable`` by more than
+    ``EXACT_MARGIN``: computed in float64 from the format's values (a dot product and
+    two norms of 3-vectors, relative error below 1e-15)."""
+    a, b = (np.asarray(v, np.float64) for v in (na, nb))
+    a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
+    with np.errstate(all="ignore"):          # NaN (a tiny vector's squares underflow): not inside
+        c = (a0 * b0 + a1 * b1 + a2 * b2) / (np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) * np.sqrt(b0 * b0 + b1 * b1 + b2 * b2))
+    inside = c > usable[0] + EXACT_MARGIN
+    if usable[1] < 1.0:
+        inside &= c < usable[1] - EXACT_MARGIN
+    return inside
+
+
 def warn_if_unusable(method, batch, fmt, backend, setup, eps, rows=None, stacklevel=4):
     """Warn, once per (method, format, arithmetic, k), where the method's closed-form bound
     passes the limit on some scanline of the call (see the module docstring). ``rows``:
@@ -107,6 +123,12 @@ def warn_if_unusable(method, batch, fmt, backend, setup, eps, rows=None, stackle
         suspect = c < usable[0] + MARGIN
         if usable[1] < 1.0:          # 1.0: within the limit down to theta -> 0
             suspect |= c > usable[1] - MARGIN
+        if not suspect.any():
+            return
+        # the suspects' cosine in float64, within 1e-15 of the exact one: most are inside
+        # the usable range after all (a margin of 1e-5 in float32 is theta within 0.006 of
+        # pi), and clearing them here costs a few operations, not the closed form's
+        suspect[suspect] = ~_inside(batch.na[rows[suspect]], batch.nb[rows[suspect]], usable)
         if not suspect.any():
             return
     idx = rows[suspect]

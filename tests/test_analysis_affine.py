@@ -205,6 +205,18 @@ def test_a_shared_symbol_cancels_where_a_radius_cannot():
     assert d.settled().a is None and np.array_equal(d.settled().r, d.r)
 
 
+def test_a_symbol_keeps_the_symbols_a_ball_has_and_names_its_remainder():
+    # the remainder rr of x (one number in [-rr, rr]) becomes a symbol of its own, so two
+    # paths that carry it cancel; the symbols x had are kept, and so is its radius
+    x = _ball(2.0, 1e-3, 5e-4, 7)
+    s = affine.symbol(x)
+    assert 7 in s.a.g and len(s.a.g) == 2 and np.all(s.a.rr == 0) and np.array_equal(s.r, x.r)
+    assert np.all((x - x * 1.0).r >= 1e-3) and np.all((s - s * 1.0).r < 1e-6)
+    for eps, t in ((1.0, 1.0), (-1.0, 0.5), (0.3, -1.0)):      # the same values admitted
+        new = [j for j in s.a.g if j != 7][0]
+        assert _value(s, {7: eps, new: t}, 0.0) == _value(x, {7: eps}, t)
+
+
 def _design(dtype, name, n, seed):
     na, nb, light, _ = samples.corners(dtype, name, n, seed=seed)
     return na, nb, light
@@ -233,12 +245,15 @@ def test_affine_only_tightens_and_stays_sound(method, dtype, arith):
         assert np.all((tight <= plain * (1 + 1e-9))[fin]), (method, dtype, arith, name)
 
 
-@pytest.mark.parametrize("method,arith,gain", [("slerp", "numpy", 1.25), ("slerp", "jax", 1.25),
-                                               ("phong", "numpy", 1.1)])
-def test_affine_parts_tighten_the_direct_methods(method, arith, gain):
-    """The median over 40 random float32 scanlines (seed 8200, k = 16) of plain / affine
-    bound: 1.45 for slerp (both arithmetics) and 1.32 for phong when this was written."""
-    na, nb, light = _design("float32", "random", 40, 8200)
+@pytest.mark.parametrize("method,arith,design,gain", [
+    ("slerp", "numpy", "random", 1.6), ("slerp", "jax", "random", 1.6), ("phong", "numpy", "random", 1.6),
+    ("phong", "jax", "random", 1.6), ("phong", "numpy", "near_pi", 1.3), ("demoivre", "numpy", "near_pi", 1.25)])
+def test_affine_parts_tighten_the_direct_methods(method, arith, design, gain):
+    """The median over 40 float32 scanlines (seed 8200, k = 16) of plain / affine bound.
+    With the norms alone as symbols: 1.45 for slerp, 1.32 for phong (random). With c and
+    theta (the setup's) and Phong's t and N(t) (per pixel) too: slerp 1.86 (numpy) and 1.90
+    (jax), phong 1.84, random; near pi, phong 1.51 and demoivre 1.42 (2026-12-25)."""
+    na, nb, light = _design("float32", design, 40, 8200)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         tight = analysis.bound(method, na, nb, light, 16, dtype="float32", backend=arith).max(-1)

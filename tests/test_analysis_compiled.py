@@ -201,9 +201,9 @@ def test_a_library_off_its_assumed_ulps_sends_the_call_to_numpy(monkeypatch):
 
 def test_a_divisor_near_zero_sends_the_call_to_numpy(monkeypatch):
     # every divisor gap of a real design is far above 2^-200: a threshold of 2 catches them all
-    from accuracy.analysis import ball
+    from accuracy.analysis import radii
 
-    _numpy_given(monkeypatch, "divisor", module=ball, TINY_DIVISOR=2.0)
+    _numpy_given(monkeypatch, "divisor", module=radii, TINY_DIVISOR=2.0)
 
 
 def test_a_division_inside_a_recurrence_step_is_checked_too():

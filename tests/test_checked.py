@@ -189,3 +189,37 @@ def test_shade_is_shade_on_the_host(monkeypatch):
             ref = accuracy.shade(m, na, nb, light, k, **kw)
         assert _same(vals, ref) and warned == [str(x.message) for x in w], m
     assert fast[1][1]                  # chebyshev in bfloat16 at k = 64 warns
+
+
+def test_the_float64_pass_clears_the_false_suspects_and_keeps_the_true_ones(monkeypatch):
+    # demoivre in float32 at k = 1024 passes 0.05 only within about 2.5e-5 of pi; the
+    # float32 prefilter (a margin of 1e-5 in the cosine) also picks scanlines 0.002 to 0.006
+    # from pi. The float64 pass clears those without evaluating a closed form, and keeps
+    # every scanline whose exact cosine (mpmath, 60 digits) is outside the usable range
+    import mpmath
+
+    m, k = "demoivre", 1024
+    c_lo, _ = usability.usable_cosines(m, "float32", "jax", "acos", k)
+    gap = float(np.arccos(-c_lo) if c_lo > -1 else 0.0)         # pi - theta at the range's end
+    pis = np.concatenate([np.geomspace(2e-3, 6e-3, 20), gap * np.linspace(0.5, 2.0, 41)])
+    na, nb, light = (np.concatenate(p) for p in zip(*[samples.scanlines(1, np.pi - d, seed=i)[:3]
+                                                       for i, d in enumerate(pis)]))
+    a, b = (v.astype(np.float32) for v in (na, nb))
+    ctx = mpmath.MPContext()
+    ctx.dps = 60
+    exact = np.array([float(ctx.fdot(x, y) / (ctx.norm(x) * ctx.norm(y)))
+                      for x, y in zip(a.astype(np.float64).tolist(), b.astype(np.float64).tolist())])
+    inside = usability._inside(a, b, (c_lo, 1.0))
+    assert not (inside & (exact <= c_lo)).any()               # never clears a true suspect
+    assert inside[:20].all()                                   # the far ones are cleared
+    calls = []
+    real = samples.rounded_theta
+    monkeypatch.setattr(samples, "rounded_theta", lambda *x: calls.append(len(x[0])) or real(*x))
+    usability._WARNED.discard((m, "float32", "jax", k))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        accuracy.shade(m, na[:20], nb[:20], light[:20], k)     # only false suspects: no bound evaluated
+    assert calls == []
+    with pytest.warns(usability.UnusableWarning, match="demoivre in float32"):
+        accuracy.shade(m, na, nb, light, k)
+    assert calls and calls[0] == int((~inside).sum())

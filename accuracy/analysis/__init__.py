@@ -101,11 +101,12 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     it does not apply (float64, a point light, ``by_operation``) "jit" gives the numpy
     engine's bound.
 
-    ``affine``: numpy's engine carries the norms of the normalized inputs as signed symbols
+    ``affine``: numpy's engine carries the norms of the normalized inputs, c, theta and
+    Phong's N(t) as signed symbols
     beside the balls' radii (``accuracy.analysis.affine``: where an error reaches the result
     along paths that cancel, it is not counted twice), which tightens the bound of the
-    direct methods (median over random float32 scanlines: slerp 1.45x, phong 1.32x) and
-    costs them 1.5-1.7x the time; ``False`` gives the plain balls' bound (``by_operation``
+    direct methods (median over random float32 scanlines: slerp 1.86x, phong 1.84x) and
+    costs them 1.5-2x the time; ``False`` gives the plain balls' bound (``by_operation``
     splits whichever was asked). A directional light's only: the point-light analysis
     carries no symbols. The compiled engine never carries them (its programs would
     compile three to four times longer): where ``engine="jit"`` applies it gives the

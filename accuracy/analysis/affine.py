@@ -11,6 +11,14 @@ taking the norms as exact would bring slerp's median bound / measured error from
 12.2 (numpy arithmetic); carried as symbols they bring it to 14.2 (jax: 27.1 to 17.8;
 phong 10.9 to 8.3).
 
+The same holds of any value computed once and used along several paths, and the pipeline
+marks them (``ops.shared`` in the setups, ``Backend.shared`` in a kernel): per scanline
+the norms, c = Na . Nb (in theta and in Nt) and theta (in phi and, for slerp, in every
+t theta); per sample, Phong's t (in 1 - t and beside it) and the components of N(t),
+whose radial error cancels between L . N and |N| (I is scale-invariant). On 40 float32
+scanlines at k = 16 (seed 8200) the plain / affine bound has a median of 1.86 for slerp,
+1.84 for phong (random design), 1.51 for phong and 1.42 for demoivre within 0.05 of pi.
+
 So beside its radius r a ball may carry an affine part (``Aff``): for its computed value q^,
 
     q^ - m  in  sum_j g_j eps_j + [-rr, rr],     eps_j in [-1, 1],
@@ -37,9 +45,10 @@ keeps none (the hull, as the ball). This is affine arithmetic (Comba & Stolfi 19
 Figueiredo & Stolfi, Numer. Algorithms 37, 2004) on a handful of symbols, with its
 nonlinear remainder bounded as in Taylor models (Makino & Berz 2003).
 
-A symbol is one value per scanline: the pipeline never combines two scanlines, so no
-sum runs over a symbol's copies; the components of a vector share their norm's symbol,
-which is what makes the signs count. That needs the three divisions v_i / s to use one
+A symbol is one value per scanline (or per sample of a scanline): the pipeline never
+combines two scanlines, nor, outside a recurrence (whose steps take settled balls), two
+samples, so no sum runs over a symbol's copies; the components of a vector share their
+norm's symbol, which is what makes the signs count. That needs the three divisions v_i / s to use one
 computed s, as numpy does and XLA does (it computes the norm once and broadcasts it; a
 recomputation would give the same value, and no fast-math flag rewrites the division:
 ``accuracy.analysis.ASSUMPTIONS``).
@@ -126,13 +135,20 @@ def combine(terms, extra=0.0) -> Aff:
 
 
 def symbol(b):
-    """b with its computed deviation carried as a new symbol: g = r, rr = 0 (a value shared
-    by every component of a vector; one a scanline). The ball is otherwise unchanged."""
+    """b with the unsigned rest of its computed deviation carried as a new symbol (a value
+    one a scanline, used along several paths): its part's remainder rr becomes the new
+    symbol's coefficient, beside the symbols it has (g = {..., new: rr}, rr = 0); a plain
+    ball's whole radius does (g = {new: r}). Exact: the remainder is one number in
+    [-rr, rr], rr eps_new. The ball is otherwise unchanged."""
     from .ball import Ball
 
     out = Ball._of(b.m, b.r, b.e, b.model)
     xp = xp_of(b.r)
-    out.a = Aff({next(_IDS): b.r}, xp.zeros_like(b.r) if xp is not np else np.zeros(np.shape(b.r)))
+    zero = xp.zeros_like(b.r) if xp is not np else np.zeros(np.shape(b.r))
+    if b.a is None:
+        out.a = Aff({next(_IDS): b.r}, zero)
+    else:
+        out.a = Aff({**b.a.g, next(_IDS): b.a.rr + zero}, zero)
     return out
 
 

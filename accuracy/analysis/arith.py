@@ -63,9 +63,10 @@ class BallOps:
         return v
 
     def shared(self, x):
-        """The norm a vector is divided by: its computed deviation becomes a symbol of
-        ``accuracy.analysis.affine``, which the three components share with its sign
-        (where the model carries them: ``Model.affine``)."""
+        """A value used along several paths (the norm a vector is divided by, c, theta,
+        Phong's N(t)): the unsigned rest of its computed deviation becomes a symbol of
+        ``accuracy.analysis.affine`` (``affine.symbol``), which every use shares with its
+        sign (where the model carries them: ``Model.affine``)."""
         return affine.symbol(x) if isinstance(x, Ball) and self.model.affine else x
 
     def _unsupported(self, *a, **k):
@@ -170,4 +171,4 @@ def _ratio(model):
 
 def backend(model: B.Model) -> Backend:
     """The kernels' backend on balls: a Python loop for ``recur``, no native kernels."""
-    return Backend("ball", namespace(model), _recur, _ratio(model))
+    return Backend("ball", namespace(model), _recur, _ratio(model), shared=BallOps(model).shared)

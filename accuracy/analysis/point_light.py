@@ -40,7 +40,12 @@ U64 = 2.0 ** -53
 
 
 class PointLightOps(BallOps):
-    """``BallOps`` with the point-light kernels' Newton step in centred form."""
+    """``BallOps`` with the point-light kernels' Newton step in centred form, and no affine
+    symbols (``analysis.bound``: a directional light's analysis carries them)."""
+
+    @staticmethod
+    def shared(x):
+        return x
 
     def newton_rsqrt(self, y, q):
         """y' = f(y, q) = y (3 - q y^2) / 2 on balls (``kernels.newton_rsqrt``), cut to its

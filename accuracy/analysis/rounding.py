@@ -33,7 +33,7 @@ class Model:
     # False: the balls are numpy arrays; True: jax arrays, traced into one compiled program
     # (``accuracy.analysis.compiled``)
     compiled: bool = False
-    # whether the norms of the normalized inputs become signed symbols (``accuracy.analysis.
+    # whether the shared values (the norms, c, theta, Phong's N(t)) become signed symbols (``accuracy.analysis.
     # affine``): on in numpy's engine; off in the compiled one, whose programs would compile
     # three to four times longer (slerp float32: 3.6 -> 13.6 s), so its bound is the plain
     # balls' there (as sound, looser)

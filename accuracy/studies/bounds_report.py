@@ -68,9 +68,10 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           "for every admissible computed value, one for the exact value), with the per-operation model "
           "(1 + d) + h that covers both numpy's rounding and XLA's fused multiply-adds, and the library "
           "functions at their declared errors (`accuracy/data/libm_errors.json`: measured, where the "
-          "implementation is the one measured); beside the radii, the inputs' norms are carried as signed "
-          "symbols (`accuracy.analysis.affine`), so that their one error each is not counted once per "
-          "path. Nothing in it "
+          "implementation is the one measured); beside the radii, the values computed once and used "
+          "along several paths (the inputs' norms, c = Na.Nb, theta; Phong's t and N(t) per sample) are "
+          "carried as signed symbols (`accuracy.analysis.affine`; numpy's engine, which the study runs), "
+          "so that their one error each is not counted once per path. Nothing in it "
           "is fitted. The designs are the corners of `accuracy.samples.corners` (random; theta from 4u to "
           f"30 sqrt(u); theta within 64u of pi; the light along Nt) on fresh seeds, k in {ks}.\n",
           _libm_note(t),
