@@ -63,11 +63,14 @@ CORNERS = ("random", "small", "near_pi", "tangent")
 def rounded_theta(na, nb, dtype: str):
     """The angle between the normals as the format rounds them (what truth sees), in float64:
     atan2(|a x b|, a . b) of the rounded vectors, accurate at 0 and at pi alike. The
-    closed-form bounds (``Method.bound``) take this angle."""
+    closed-form bounds (``Method.bound``) take this angle. Each vector is scaled by a power
+    of two first (its largest component into [0.5, 1)), so that no square or cross product
+    of a tiny or huge float64 vector under- or overflows."""
     from .dtypes import resolve
 
     f = resolve(dtype).np_dtype
     a, b = (np.asarray(v, np.float64).astype(f).astype(np.float64) for v in (na, nb))
+    a, b = (np.ldexp(v, -np.frexp(np.abs(v).max(axis=-1, keepdims=True))[1]) for v in (a, b))
     a, b = (v / np.linalg.norm(v, axis=-1, keepdims=True) for v in (a, b))
     return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), (a * b).sum(-1))
 

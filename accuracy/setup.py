@@ -176,6 +176,7 @@ def cos_sin_reduced(phi, ops, n_terms=8):
 
 
 def _angles_trigfree(theta, k, ops, ratio, cos_sin):
+    theta = ops.shared(theta)
     phi = ratio(theta, k)
     c, s = cos_sin(phi)
     _, s_half = cos_sin(phi * ops.const(HALF))

@@ -83,11 +83,17 @@ def prefilter(method, fmt, backend, setup, eps, kmax) -> tuple[float, float]:
 
 def _inside(na, nb, usable) -> np.ndarray:
     """Whether cos(theta) of the rounded normals lies inside ``usable`` by more than
-    ``EXACT_MARGIN``: computed in float64 from the format's values (a dot product and
-    two norms of 3-vectors, relative error below 1e-15)."""
-    a, b = (np.asarray(v, np.float64) for v in (na, nb))
+    ``EXACT_MARGIN``: computed in float64 from the format's values, each vector first
+    scaled by a power of two to a largest component in [0.5, 1) (so that no square under-
+    or overflows, float64 inputs included), then a dot product and two norms of 3-vectors,
+    within 1e-15 of the exact cosine. NaN is never inside."""
+    def scaled(v):
+        v = np.asarray(v, np.float64)
+        _, e = np.frexp(np.abs(v).max(axis=-1, keepdims=True))
+        return np.ldexp(v, -e)
+    a, b = scaled(na), scaled(nb)
     a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
-    with np.errstate(all="ignore"):          # NaN (a tiny vector's squares underflow): not inside
+    with np.errstate(all="ignore"):
         c = (a0 * b0 + a1 * b1 + a2 * b2) / (np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) * np.sqrt(b0 * b0 + b1 * b1 + b2 * b2))
     inside = c > usable[0] + EXACT_MARGIN
     if usable[1] < 1.0:
@@ -118,11 +124,11 @@ def warn_if_unusable(method, batch, fmt, backend, setup, eps, rows=None, stackle
         dt = np.float64 if fmt.name == "float64" else np.float32
         a, b = (np.asarray(v[rows]).astype(dt, copy=False) for v in (batch.na, batch.nb))
         a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
-        with np.errstate(all="ignore"):          # NaN where a tiny vector's squares underflow: not a suspect
+        with np.errstate(all="ignore"):          # not finite where a tiny or huge vector's squares
             c = (a0 * b0 + a1 * b1 + a2 * b2) / np.sqrt((a0 * a0 + a1 * a1 + a2 * a2) * (b0 * b0 + b1 * b1 + b2 * b2))
-        suspect = c < usable[0] + MARGIN
+        suspect = ~(c >= usable[0] + MARGIN)     # under- or overflow: NaN, a suspect (scaled below)
         if usable[1] < 1.0:          # 1.0: within the limit down to theta -> 0
-            suspect |= c > usable[1] - MARGIN
+            suspect |= ~(c <= usable[1] - MARGIN)
         if not suspect.any():
             return
         # the suspects' cosine in float64, within 1e-15 of the exact one: most are inside

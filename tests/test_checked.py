@@ -223,3 +223,18 @@ def test_the_float64_pass_clears_the_false_suspects_and_keeps_the_true_ones(monk
     with pytest.warns(usability.UnusableWarning, match="demoivre in float32"):
         accuracy.shade(m, na, nb, light, k)
     assert calls and calls[0] == int((~inside).sum())
+
+
+@pytest.mark.parametrize("dtype,scale", [("float32", 1e-25), ("float32", 1e25), ("float64", 3.16e-160),
+                                         ("float64", 1e160)])
+def test_tiny_and_huge_normals_past_the_usable_range_warn(dtype, scale):
+    # their cosine's squares under- or overflow unscaled (NaN, or a wrong cosine in float64):
+    # they are suspects all the same, judged on scaled copies
+    m, k = ("demoivre", 1024) if dtype == "float32" else ("bishop-weimer", 1024)
+    c_lo, _ = usability.usable_cosines(m, dtype, "numpy", "acos", k)
+    gap = float(np.arccos(-c_lo))
+    na, nb, light = samples.scanlines(1, np.pi - gap / 2, seed=11)[:3]
+    for backend in ("numpy", "jax"):
+        usability._WARNED.discard((m, dtype, backend, k))
+        with pytest.warns(usability.UnusableWarning, match=f"{m} in {dtype}"):
+            accuracy.shade(m, na * scale, nb * scale, light, k, dtype=dtype, backend=backend)

@@ -45,7 +45,9 @@ ASSUMPTIONS = (
     "operations XLA and numpy carry out wider before rounding back",
     "no reassociation: XLA without fast-math (XLA_FLAGS must not enable "
     "--xla_cpu_enable_fast_math), numpy evaluates as written; contraction into fused "
-    "multiply-adds is covered (an unrounded product is a case of the model)",
+    "multiply-adds is covered (an unrounded product is a case of the model); a value the "
+    "code computes once (a norm, c, theta, Phong's N(t)) is one value in every use, recomputed "
+    "or not (accuracy.analysis.affine)",
     "subnormals kept or flushed to zero: either moves a value by less than the smallest normal, "
     "which every operation whose result may be that small adds to its radius",
     "library functions (sqrt, acos, atan2, cos, sin) within the errors measured for the "
@@ -102,7 +104,7 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     engine's bound.
 
     ``affine``: numpy's engine carries the norms of the normalized inputs, c, theta and
-    Phong's N(t) as signed symbols
+    Phong's t and N(t) as signed symbols
     beside the balls' radii (``accuracy.analysis.affine``: where an error reaches the result
     along paths that cancel, it is not counted twice), which tightens the bound of the
     direct methods (median over random float32 scanlines: slerp 1.86x, phong 1.84x) and

@@ -23,8 +23,8 @@ So beside its radius r a ball may carry an affine part (``Aff``): for its comput
 
     q^ - m  in  sum_j g_j eps_j + [-rr, rr],     eps_j in [-1, 1],
 
-with one symbol eps_j a shared error (``symbol``: a norm's deviation, g_j its radius) and
-rr everything else (every other rounding, the products of deviations, the library
+with one symbol eps_j a shared error (``symbol``: the unsigned rest of a shared value's
+deviation, g_j its size) and rr everything else (every other rounding, the products of deviations, the library
 functions' errors). It is a second enclosure of the same deviation, so each operation
 keeps r <= sum_j |g_j| + rr (an intersection: both hold), and dropping the affine part is
 always sound - an operation that does not follow it (atan2, a table lookup, a
@@ -48,10 +48,13 @@ nonlinear remainder bounded as in Taylor models (Makino & Berz 2003).
 A symbol is one value per scanline (or per sample of a scanline): the pipeline never
 combines two scanlines, nor, outside a recurrence (whose steps take settled balls), two
 samples, so no sum runs over a symbol's copies; the components of a vector share their
-norm's symbol, which is what makes the signs count. That needs the three divisions v_i / s to use one
-computed s, as numpy does and XLA does (it computes the norm once and broadcasts it; a
-recomputation would give the same value, and no fast-math flag rewrites the division:
-``accuracy.analysis.ASSUMPTIONS``).
+norm's symbol, which is what makes the signs count. That needs every use of a shared value
+to see one computed value: the three divisions v_i / s one computed s, the two paths of c,
+theta, t and N(t) one value each. numpy computes each once; XLA computes it once and
+broadcasts it, or recomputes it in another fusion from the same operations, which gives
+the same bits (its contraction into fused multiply-adds is decided per operation of the
+expression, the same in every copy), and no fast-math flag rewrites them
+(``accuracy.analysis.ASSUMPTIONS``).
 """
 
 from __future__ import annotations
@@ -136,7 +139,7 @@ def combine(terms, extra=0.0) -> Aff:
 
 def symbol(b):
     """b with the unsigned rest of its computed deviation carried as a new symbol (a value
-    one a scanline, used along several paths): its part's remainder rr becomes the new
+    per scanline or per sample, used along several paths): its part's remainder rr becomes the new
     symbol's coefficient, beside the symbols it has (g = {..., new: rr}, rr = 0); a plain
     ball's whole radius does (g = {new: r}). Exact: the remainder is one number in
     [-rr, rr], rr eps_new. The ball is otherwise unchanged."""

@@ -25,6 +25,7 @@ in float64 with a relative margin; see its docstring for what each light method'
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -40,12 +41,7 @@ U64 = 2.0 ** -53
 
 
 class PointLightOps(BallOps):
-    """``BallOps`` with the point-light kernels' Newton step in centred form, and no affine
-    symbols (``analysis.bound``: a directional light's analysis carries them)."""
-
-    @staticmethod
-    def shared(x):
-        return x
+    """``BallOps`` with the point-light kernels' Newton step in centred form."""
 
     def newton_rsqrt(self, y, q):
         """y' = f(y, q) = y (3 - q y^2) / 2 on balls (``kernels.newton_rsqrt``), cut to its
@@ -114,7 +110,8 @@ def bound(method, na, nb, light, k, *, light_method="per-pixel", dtype="float32"
     inputs.check_opposite(b.na, b.nb, fmt, b.shape)        # exactly opposite: no exact value to bound
     cfg = pipeline.Config(m.name, light_method, label, fmt.name, backend, b.steps, bool(normalize),
                           b.light.za is not None)
-    model = B.model(fmt, backend)
+    # no affine symbols (``analysis.bound``: a directional light's analysis carries them)
+    model = dataclasses.replace(B.model(fmt, backend), affine=False)
     ops, bk = PointLightOps(model), ball_backend(model)
     na_, nb_ = ((inputs.scale_pow2(v, fmt) for v in (b.na, b.nb)) if normalize else (b.na, b.nb))
     kk = np.full(b.size, b.k, np.int64) if np.ndim(b.k) == 0 else b.k
