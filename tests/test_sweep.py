@@ -672,3 +672,18 @@ def test_chunks_read_their_provenance_as_categories_and_keep_the_given_git_state
     assert list(t.git_commit.astype(str)) == ["abc", "abc", "def"]
     assert list(t.chunk.astype(str)) == ["one", "one", "two"]
     assert list(t.columns[:2]) == ["method", "value"]
+
+
+def test_a_summary_names_the_commit_its_rows_ran_not_the_one_it_is_rendered_at():
+    # a sweep that ran while commits were made (or a report rendered later) records the
+    # git state of the sweep table's rows in its summary tables, not the rendering's
+    import pandas as pd
+
+    from accuracy.studies._report import table_provenance
+
+    t = pd.DataFrame({"code_hash": ["abc"] * 3, "git_commit": ["1" * 40] * 3, "git_dirty": [False] * 3})
+    p = table_provenance(t, quick=True)
+    assert p["code_hash"] == "abc" and p["git_commit"] == "1" * 40 and p["git_dirty"] is False
+    t.loc[2, "git_commit"] = "2" * 40
+    assert table_provenance(t, quick=False)["git_commit"] == ["1" * 40, "2" * 40]
+    assert table_provenance(t.iloc[:0], quick=True)["code_hash"] is None

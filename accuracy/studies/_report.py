@@ -132,11 +132,23 @@ def table_tag(quick: bool, select=None) -> str:
 
 def table_provenance(table: pd.DataFrame, quick: bool, select=None) -> dict:
     """What a report's summary tables record of the sweep table they summarize: the grid,
-    the selection (None: the whole grid) and the code hash(es) of its rows."""
-    codes = sorted(set(table["code_hash"].astype(str))) if "code_hash" in table else []
-    return {"grid": "quick" if quick else "full",
-            "select": {a: sorted(map(str, v)) for a, v in sorted(select.items())} if select else None,
-            "code_hash": codes[0] if len(codes) == 1 else (codes or None)}
+    the selection (None: the whole grid), and the code hash(es) and git state of its rows
+    (the commit the sweep ran, not the one the report is rendered at: a summary rendered
+    later, or by a sweep that ran while commits were made, names the code of its values)."""
+    def of_rows(col):
+        if col not in table:
+            return None
+        vals = sorted(set(table[col].tolist()), key=str)
+        return None if not vals else vals[0] if len(vals) == 1 else vals
+    out = {"grid": "quick" if quick else "full",
+           "select": {a: sorted(map(str, v)) for a, v in sorted(select.items())} if select else None,
+           "code_hash": of_rows("code_hash")}
+    if out["code_hash"] is not None and not isinstance(out["code_hash"], list):
+        out["code_hash"] = str(out["code_hash"])
+    for col in ("git_commit", "git_dirty"):
+        if col in table:
+            out[col] = of_rows(col)
+    return out
 
 
 def stamp(study: str, quick: bool, select=None) -> str:
