@@ -15,7 +15,7 @@ medians, the compilation left in the warm-up call; the target
 from __future__ import annotations
 
 from . import machine
-from .harness import against_pipeline, inputs, section_result
+from .harness import against_pipeline, back_to_back, inputs, rotating, section_result
 from .targets import TARGETS
 
 TARGET_ENGINE = "jit"        # the engine a user runs for speed; results before it was recorded were numpy's
@@ -29,17 +29,26 @@ def time_analysis(cfg, methods_, log, env=None) -> dict:
     dtype, backend = t.params["dtype"], t.params["backend"]
     env = dict(env) if env else machine.environment()
     recs = []
+    from .. import shading
+
     for S, k in cfg.analysis_sizes:
         sets = inputs(cfg.seed, S, cfg.input_sets)
         for m in methods_:
+            pipes = [shading.pipeline(m, *s, k, dtype=dtype, backend=backend) for s in sets]
             for engine in cfg.analysis_engines:
                 p, a = against_pipeline(
                     m, sets, k, dtype, backend, "analysis",
                     lambda *a, engine=engine: analysis.bound(*a, dtype=dtype, backend=backend, engine=engine),
                     cfg.analysis_repeats)
-                ratio = a["seconds"] / p["seconds"]
+                # the kernel run right after an analysis runs with the analysis's buffers just
+                # freed and the caches full of its balls: 2-9x its own time, measured on
+                # 2026-12-25. The ratio's kernel is the kernel back to back, in the same run
+                hot = back_to_back(rotating(pipes[0][0], [q[1] for q in pipes]), max(cfg.analysis_repeats, 10))
+                ratio = a["seconds"] / hot["seconds"]
                 rec = {"method": m, "engine": engine, "backend": backend, "dtype": dtype, "scanlines": S, "k": k,
-                       "seconds_kernel": p["seconds"], "seconds_analysis": a["seconds"], "ratio": ratio,
+                       "seconds_kernel": hot["seconds"], "seconds_kernel_interleaved": p["seconds"],
+                       "seconds_analysis": a["seconds"], "ratio": ratio,
+                       "ratio_interleaved": a["seconds"] / p["seconds"],
                        # the first call: the compilation (jit), or a numpy run with cold caches
                        "seconds_first_call": a["seconds_first_call"],
                        "ns_per_pixel_analysis": a["seconds"] / (S * (k + 1)) * 1e9,
@@ -85,18 +94,22 @@ def section(result: dict) -> list:
          "one scan (`accuracy.analysis.compiled`; its compilation is in the first call, timed apart and "
          "left out of the medians), and `numpy` "
          "runs every operation as numpy passes and a recurrence step as a Python loop (the reference). The "
-         f"kernel is the compiled pipeline. The target is {t.what} ({', '.join(t.params['methods'])}, engine "
+         "kernel is the compiled pipeline, timed in the same rounds and, for the ratio, back to back after "
+         "them (run right after an analysis, with its buffers just freed and the caches full of its balls, the "
+         "kernel took 2 to 9 times its own time: the interleaved median is kept as `seconds_kernel_interleaved`). "
+         f"The target is {t.what} ({', '.join(t.params['methods'])}, engine "
          f"{TARGET_ENGINE}). A ball operation is about ten float64 operations where the kernel's is one "
          "float32 one, and a recurrence's step also carries its deviation in a norm beside the radii, one "
          "step after another.", ""]
     L += header(result["environment"]) + [""]
-    L += ["| method | engine | scanlines x samples | analysis ms | kernel ms | ratio | analysis ns/pixel "
-          "| first call s |",
-          "|---|---|---|---|---|---|---|---|"]
+    L += ["| method | engine | scanlines x samples | analysis ms | kernel ms | ratio | kernel ms, interleaved "
+          "| analysis ns/pixel | first call s |",
+          "|---|---|---|---|---|---|---|---|---|"]
     for r in result["records"]:
-        first = r.get("seconds_first_call")
+        first, inter = r.get("seconds_first_call"), r.get("seconds_kernel_interleaved")
         L.append(f"| {r['method']} | {r.get('engine', 'numpy')} | {r['scanlines']} x {r['k'] + 1} | "
                  f"{r['seconds_analysis'] * 1e3:.0f} | "
-                 f"{r['seconds_kernel'] * 1e3:.3f} | {r['ratio']:.0f} | {r['ns_per_pixel_analysis']:.0f} | "
+                 f"{r['seconds_kernel'] * 1e3:.3f} | {r['ratio']:.0f} | "
+                 f"{'-' if inter is None else f'{inter * 1e3:.3f}'} | {r['ns_per_pixel_analysis']:.0f} | "
                  f"{'-' if first is None else f'{first:.1f}'} |")
     return L + [""]
