@@ -164,6 +164,9 @@ def test_bench_analysis_section_times_the_bound_against_its_kernel(tmp_path):
     for r in recs:
         assert r["seconds_analysis"] > 0 and r["seconds_kernel"] > 0
         assert r["ratio"] == pytest.approx(r["seconds_analysis"] / r["seconds_kernel"])
+        # the kernel back to back (the ratio's) and in the analysis's rounds, both kept
+        assert r["seconds_kernel_interleaved"] > 0
+        assert r["ratio_interleaved"] == pytest.approx(r["seconds_analysis"] / r["seconds_kernel_interleaved"])
         assert r["limit"] == bench.TARGETS["analysis_speed"].limit and r["met"] == (r["ratio"] <= r["limit"])
     assert "## The cost of the analysis" in bench.markdown(res)
     from accuracy.bench.analysis import analysis_rows
