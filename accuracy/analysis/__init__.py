@@ -99,7 +99,7 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     step); "jit" traces the same code into one compiled XLA program
     (``accuracy.analysis.compiled``: compiled once per method, format, backend, setup, shape
     and largest k - a first call pays seconds, where numpy's engine is the faster - then
-    2 to 13 times faster: ``accuracy bench --only analysis``), for float16, bfloat16 and float32 with a directional light. Where
+    2 to 30 times faster than the numpy engine with its symbols: ``accuracy bench --only analysis``), for float16, bfloat16 and float32 with a directional light. Where
     it does not apply (float64, a point light, ``by_operation``) "jit" gives the numpy
     engine's bound.
 
@@ -108,7 +108,7 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     beside the balls' radii (``accuracy.analysis.affine``: where an error reaches the result
     along paths that cancel, it is not counted twice), which tightens the bound of the
     direct methods (median over random float32 scanlines: slerp 1.86x, phong 1.84x) and
-    costs them 1.5-2x the time; ``False`` gives the plain balls' bound (``by_operation``
+    costs them 1.6-2.2x the time (512 x 257 float32); ``False`` gives the plain balls' bound (``by_operation``
     splits whichever was asked). A directional light's only: the point-light analysis
     carries no symbols. The compiled engine never carries them (its programs would
     compile three to four times longer): where ``engine="jit"`` applies it gives the
