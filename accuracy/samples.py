@@ -67,10 +67,10 @@ def rounded_theta(na, nb, dtype: str):
     of two first (its largest component into [0.5, 1)), so that no square or cross product
     of a tiny or huge float64 vector under- or overflows."""
     from .dtypes import resolve
+    from .inputs import scale_pow2
 
     f = resolve(dtype).np_dtype
-    a, b = (np.asarray(v, np.float64).astype(f).astype(np.float64) for v in (na, nb))
-    a, b = (np.ldexp(v, -np.frexp(np.abs(v).max(axis=-1, keepdims=True))[1]) for v in (a, b))
+    a, b = (scale_pow2(np.asarray(v, np.float64).astype(f), resolve("float64")) for v in (na, nb))
     a, b = (v / np.linalg.norm(v, axis=-1, keepdims=True) for v in (a, b))
     return np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), (a * b).sum(-1))
 

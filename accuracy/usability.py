@@ -24,6 +24,7 @@ import warnings
 import numpy as np
 
 from . import inputs, methods, samples
+from .dtypes import resolve as resolve_dtype
 
 MARGIN = 1e-5     # cos(theta) computed in float32 from the rounded normals is within 1e-6
 EXACT_MARGIN = 1e-12     # and in float64, within 1e-15 (``_inside``)
@@ -87,11 +88,8 @@ def _inside(na, nb, usable) -> np.ndarray:
     scaled by a power of two to a largest component in [0.5, 1) (so that no square under-
     or overflows, float64 inputs included), then a dot product and two norms of 3-vectors,
     within 1e-15 of the exact cosine. NaN is never inside."""
-    def scaled(v):
-        v = np.asarray(v, np.float64)
-        _, e = np.frexp(np.abs(v).max(axis=-1, keepdims=True))
-        return np.ldexp(v, -e)
-    a, b = scaled(na), scaled(nb)
+    f64 = resolve_dtype("float64")
+    a, b = inputs.scale_pow2(na, f64), inputs.scale_pow2(nb, f64)
     a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
     with np.errstate(all="ignore"):
         c = (a0 * b0 + a1 * b1 + a2 * b2) / (np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) * np.sqrt(b0 * b0 + b1 * b1 + b2 * b2))
