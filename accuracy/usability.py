@@ -117,14 +117,16 @@ def warn_if_unusable(method, batch, fmt, backend, setup, eps, rows=None, stackle
     if usable is None:
         suspect = np.ones(rows.size, bool)
     else:
-        # cos(theta) in float32 first (columns: numpy's reduction over an axis of 3 is slow),
-        # with a margin for its rounding; the few scanlines near an end are judged in float64
-        dt = np.float64 if fmt.name == "float64" else np.float32
-        a, b = (np.asarray(v[rows]).astype(dt, copy=False) for v in (batch.na, batch.nb))
+        # cos(theta) in float32 first (columns: numpy's reduction over an axis of 3 is slow), of
+        # copies scaled by a power of two (as the compiled program's, ``checked._cosine``: no
+        # square under- or overflows), with a margin for its rounding; the few scanlines near
+        # an end are judged in float64
+        wide = resolve_dtype("float64" if fmt.name == "float64" else "float32")
+        a, b = (inputs.scale_pow2(v[rows], wide) for v in (batch.na, batch.nb))
         a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
-        with np.errstate(all="ignore"):          # not finite where a tiny or huge vector's squares
+        with np.errstate(all="ignore"):
             c = (a0 * b0 + a1 * b1 + a2 * b2) / np.sqrt((a0 * a0 + a1 * a1 + a2 * a2) * (b0 * b0 + b1 * b1 + b2 * b2))
-        suspect = ~(c >= usable[0] + MARGIN)     # under- or overflow: NaN, a suspect (scaled below)
+        suspect = ~(c >= usable[0] + MARGIN)     # NaN a suspect
         if usable[1] < 1.0:          # 1.0: within the limit down to theta -> 0
             suspect |= ~(c <= usable[1] - MARGIN)
         if not suspect.any():

@@ -152,7 +152,7 @@ def test_bench_merges_one_section_and_keeps_the_others(tmp_path):
 
 
 def test_bench_analysis_section_times_the_bound_against_its_kernel(tmp_path):
-    # --only analysis: per method a record with both medians from the same rounds, their
+    # --only analysis: per method a record with both medians from the same run, their
     # ratio against the target's limit, and the report's section and targets row
     path = tmp_path / "bench.json"
     rc = cli.main(["bench", "--quick", "--json", str(path), "--only", "analysis", "--methods", "demoivre,slerp"])

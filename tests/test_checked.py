@@ -225,11 +225,11 @@ def test_the_float64_pass_clears_the_false_suspects_and_keeps_the_true_ones(monk
     assert calls and calls[0] == int((~inside).sum())
 
 
-@pytest.mark.parametrize("dtype,scale", [("float32", 1e-25), ("float32", 1e25), ("float64", 3.16e-160),
-                                         ("float64", 1e160)])
+@pytest.mark.parametrize("dtype,scale", [("float32", 1e-25), ("float32", 1e-12), ("float32", 1e10), ("float32", 1e25),
+                                         ("float64", 3.16e-160), ("float64", 1e100), ("float64", 1e160)])
 def test_tiny_and_huge_normals_past_the_usable_range_warn(dtype, scale):
-    # their cosine's squares under- or overflow unscaled (NaN, or a wrong cosine in float64):
-    # they are suspects all the same, judged on scaled copies
+    # their cosine's squares, or the product of the squared norms, under- or overflow
+    # unscaled (NaN, zero, or a wrong cosine): judged on scaled copies they are suspects
     m, k = ("demoivre", 1024) if dtype == "float32" else ("bishop-weimer", 1024)
     c_lo, _ = usability.usable_cosines(m, dtype, "numpy", "acos", k)
     gap = float(np.arccos(-c_lo))

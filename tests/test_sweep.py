@@ -685,5 +685,8 @@ def test_a_summary_names_the_commit_its_rows_ran_not_the_one_it_is_rendered_at()
     p = table_provenance(t, quick=True)
     assert p["code_hash"] == "abc" and p["git_commit"] == "1" * 40 and p["git_dirty"] is False
     t.loc[2, "git_commit"] = "2" * 40
-    assert table_provenance(t, quick=False)["git_commit"] == ["1" * 40, "2" * 40]
-    assert table_provenance(t.iloc[:0], quick=True)["code_hash"] is None
+    t.loc[1, "git_dirty"] = True
+    p = table_provenance(t, quick=False)
+    assert p["git_commit"] == "1" * 40 + "," + "2" * 40 and p["git_dirty"] is True
+    empty = table_provenance(t.iloc[:0], quick=True)
+    assert empty["code_hash"] is None and "git_commit" not in empty     # the writer's own state

@@ -46,7 +46,7 @@ ASSUMPTIONS = (
     "no reassociation: XLA without fast-math (XLA_FLAGS must not enable "
     "--xla_cpu_enable_fast_math), numpy evaluates as written; contraction into fused "
     "multiply-adds is covered (an unrounded product is a case of the model); a value the "
-    "code computes once (a norm, c, theta, Phong's N(t)) is one value in every use, recomputed "
+    "code computes once (a norm, c, theta, Phong's t and N(t)) is one value in every use, recomputed "
     "or not (accuracy.analysis.affine)",
     "subnormals kept or flushed to zero: either moves a value by less than the smallest normal, "
     "which every operation whose result may be that small adds to its radius",
@@ -99,7 +99,7 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     step); "jit" traces the same code into one compiled XLA program
     (``accuracy.analysis.compiled``: compiled once per method, format, backend, setup, shape
     and largest k - a first call pays seconds, where numpy's engine is the faster - then
-    2 to 30 times faster than the numpy engine with its symbols: ``accuracy bench --only analysis``), for float16, bfloat16 and float32 with a directional light. Where
+    2 to 34 times faster than the numpy engine with its symbols: ``accuracy bench --only analysis``), for float16, bfloat16 and float32 with a directional light. Where
     it does not apply (float64, a point light, ``by_operation``) "jit" gives the numpy
     engine's bound.
 

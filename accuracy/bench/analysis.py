@@ -6,9 +6,10 @@ and two radii a value), by each engine of ``BenchConfig.analysis_engines``: "jit
 balls traced into one compiled XLA program and a recurrence one scan
 (``accuracy.analysis.compiled``), and "numpy", every operation a numpy pass and a Python
 loop a recurrence step. The kernel is the compiled pipeline (``shading.pipeline``,
-jax-jit). Each engine and the kernel are timed at ``BenchConfig.analysis_sizes`` (the
-issue's 4096 scanlines x 1025 samples, float32) in interleaved rounds on rotating inputs,
-medians, the compilation left in the warm-up call; the target
+jax-jit). At ``BenchConfig.analysis_sizes`` (the issue's 4096 scanlines x 1025 samples,
+float32), on rotating inputs, the kernel is timed back to back first (its fastest run is
+the ratio's denominator), then each engine in interleaved rounds with the kernel (its median there
+kept beside it), medians, the compilation left in the warm-up call; the target
 (``targets.TARGETS['analysis_speed']``) is the ratio of the "jit" engine.
 """
 
@@ -22,7 +23,8 @@ TARGET_ENGINE = "jit"        # the engine a user runs for speed; results before 
 
 
 def time_analysis(cfg, methods_, log, env=None) -> dict:
-    """One record a (method, size): the medians of the analysis and of the kernel, same rounds."""
+    """One record a (method, engine, size): the medians of the analysis and of the kernel (back
+    to back, and in the analysis's rounds), in the same run."""
     from .. import analysis
 
     t = TARGETS["analysis_speed"]
@@ -34,19 +36,21 @@ def time_analysis(cfg, methods_, log, env=None) -> dict:
     for S, k in cfg.analysis_sizes:
         sets = inputs(cfg.seed, S, cfg.input_sets)
         for m in methods_:
+            # the ratio's kernel: its fastest of back-to-back runs, once for both engines, before
+            # any analysis ran (right after one, with its buffers just freed and the caches full
+            # of its balls, the kernel took up to 9x its own time on 2026-12-25, and this VM's
+            # medians move 2-5x with the load): a ratio no smaller than the kernel's own. The
+            # interleaved median is kept beside it
             pipes = [shading.pipeline(m, *s, k, dtype=dtype, backend=backend) for s in sets]
+            hot = back_to_back(rotating(pipes[0][0], [q[1] for q in pipes]), max(cfg.analysis_repeats, 10))
             for engine in cfg.analysis_engines:
                 p, a = against_pipeline(
                     m, sets, k, dtype, backend, "analysis",
                     lambda *a, engine=engine: analysis.bound(*a, dtype=dtype, backend=backend, engine=engine),
                     cfg.analysis_repeats)
-                # the kernel run right after an analysis runs with the analysis's buffers just
-                # freed and the caches full of its balls: 2-9x its own time, measured on
-                # 2026-12-25. The ratio's kernel is the kernel back to back, in the same run
-                hot = back_to_back(rotating(pipes[0][0], [q[1] for q in pipes]), max(cfg.analysis_repeats, 10))
-                ratio = a["seconds"] / hot["seconds"]
+                ratio = a["seconds"] / hot["seconds_min"]
                 rec = {"method": m, "engine": engine, "backend": backend, "dtype": dtype, "scanlines": S, "k": k,
-                       "seconds_kernel": hot["seconds"], "seconds_kernel_interleaved": p["seconds"],
+                       "seconds_kernel": hot["seconds_min"], "seconds_kernel_interleaved": p["seconds"],
                        "seconds_analysis": a["seconds"], "ratio": ratio,
                        "ratio_interleaved": a["seconds"] / p["seconds"],
                        # the first call: the compilation (jit), or a numpy run with cold caches
@@ -75,7 +79,8 @@ def analysis_rows(result: dict) -> list:
                          f"(engine {r.get('engine', 'numpy')}) over "
                          f"the {r['backend']} kernel", t.what,
                          f"{r['ratio']:.0f} x ({r['seconds_analysis'] * 1e3:.0f} ms against "
-                         f"{r['seconds_kernel'] * 1e3:.2f} ms, same rounds; section 'The cost of the analysis')",
+                         f"{r['seconds_kernel'] * 1e3:.2f} ms, the kernel back to back in the same run; section "
+                         "'The cost of the analysis')",
                          t.met(r["ratio"])))
     return rows
 
@@ -94,9 +99,9 @@ def section(result: dict) -> list:
          "one scan (`accuracy.analysis.compiled`; its compilation is in the first call, timed apart and "
          "left out of the medians), and `numpy` "
          "runs every operation as numpy passes and a recurrence step as a Python loop (the reference). The "
-         "kernel is the compiled pipeline, timed in the same rounds and, for the ratio, back to back after "
-         "them (run right after an analysis, with its buffers just freed and the caches full of its balls, the "
-         "kernel took 2 to 9 times its own time: the interleaved median is kept as `seconds_kernel_interleaved`). "
+         "kernel is the compiled pipeline, timed for the ratio back to back in the same run before the "
+         "analyses, its fastest run (run right after an analysis, with its buffers just freed and the caches full of its balls, "
+         "it took up to 9 times its own time), and in the analysis's rounds (`seconds_kernel_interleaved`). "
          f"The target is {t.what} ({', '.join(t.params['methods'])}, engine "
          f"{TARGET_ENGINE}). A ball operation is about ten float64 operations where the kernel's is one "
          "float32 one, and a recurrence's step also carries its deviation in a norm beside the radii, one "

@@ -135,19 +135,16 @@ def table_provenance(table: pd.DataFrame, quick: bool, select=None) -> dict:
     the selection (None: the whole grid), and the code hash(es) and git state of its rows
     (the commit the sweep ran, not the one the report is rendered at: a summary rendered
     later, or by a sweep that ran while commits were made, names the code of its values)."""
-    def of_rows(col):
-        if col not in table:
-            return None
-        vals = sorted(set(table[col].tolist()), key=str)
-        return None if not vals else vals[0] if len(vals) == 1 else vals
+    codes = sorted(set(table["code_hash"].astype(str))) if "code_hash" in table else []
     out = {"grid": "quick" if quick else "full",
            "select": {a: sorted(map(str, v)) for a, v in sorted(select.items())} if select else None,
-           "code_hash": of_rows("code_hash")}
-    if out["code_hash"] is not None and not isinstance(out["code_hash"], list):
-        out["code_hash"] = str(out["code_hash"])
-    for col in ("git_commit", "git_dirty"):
-        if col in table:
-            out[col] = of_rows(col)
+           "code_hash": codes[0] if len(codes) == 1 else (codes or None)}
+    # the rows' commits as one string (several, comma-separated: chunks reused across
+    # commits), dirty if any row's tree was; left to the writer where the table has none
+    if "git_commit" in table and len(table):
+        out["git_commit"] = ",".join(sorted(set(table["git_commit"].astype(str))))
+    if "git_dirty" in table and len(table):
+        out["git_dirty"] = bool(table["git_dirty"].fillna(False).astype(bool).any())
     return out
 
 

@@ -149,16 +149,26 @@ PAPER = "bounds.md"          # the report section, under paper/
 FIGURES = ("bounds_tightness", "bounds_over_theta")
 
 
+def per_case(table: pd.DataFrame) -> pd.DataFrame:
+    """One row a case (method, dtype, arithmetic, design, seed, k, scanline), its metrics as
+    columns; the adversarial block left out."""
+    table = table[table.design != "adversarial"]
+    return table.pivot_table(index=["method", "dtype", "arithmetic", "design", "seed", "k", "scanline"],
+                             columns="metric", values="value", aggfunc="first").reset_index()
+
+
+def finite_cases(cases: pd.DataFrame) -> pd.DataFrame:
+    """The cases whose tightness means something: a finite bound and a nonzero error."""
+    return cases[(cases.finite > 0) & (cases.max_err > 0)]
+
+
 def summarize(table: pd.DataFrame) -> pd.DataFrame:
     """Per (method, dtype, arithmetic): scanline cases, cases over the bound, cases with an
     infinite bound, and the median and worst of bound / measured over the finite ones."""
     keys = ["method", "dtype", "arithmetic"]
-    table = table[table.design != "adversarial"]
-    piv = table.pivot_table(index=keys + ["design", "seed", "k", "scanline"], columns="metric",
-                            values="value", aggfunc="first").reset_index()
     out = []
-    for key, g in piv.groupby(keys, sort=True):
-        fin = g[(g.finite > 0) & (g.max_err > 0)]
+    for key, g in per_case(table).groupby(keys, sort=True):
+        fin = finite_cases(g)
         out.append(dict(zip(keys, key), cases=len(g), over=int((g.over > 0).sum()),
                         infinite=int((g.finite == 0).sum()),
                         median_tightness=float(fin.tightness.median()) if len(fin) else np.nan,
@@ -166,6 +176,19 @@ def summarize(table: pd.DataFrame) -> pd.DataFrame:
                         max_err_over_u=float(g.max_err.max() / resolve_dtype(key[1]).unit_roundoff),
                         **_closed_summary(g)))
     return pd.DataFrame(out)
+
+
+def by_design(table: pd.DataFrame, methods, dtypes) -> pd.DataFrame:
+    """Median bound / measured per (method, dtype, arithmetic) and design, over the finite
+    cases of ``methods`` in ``dtypes``: where the worst case and the typical error part."""
+    t = table[table.method.isin(methods) & table.dtype.isin(dtypes)]
+    fin = finite_cases(per_case(t)) if len(t) else pd.DataFrame()
+    if not len(fin):
+        return pd.DataFrame()
+    out = fin.pivot_table(index=["method", "dtype", "arithmetic"], columns="design", values="tightness",
+                          aggfunc="median").reset_index()
+    out.columns.name = None
+    return out
 
 
 def adversarial_summary(table: pd.DataFrame) -> pd.DataFrame:

@@ -12,7 +12,7 @@ import pandas as pd
 
 from ..dtypes import resolve as resolve_dtype
 from ..methods import METHODS
-from .bounds import NAME, PAPER, PROBABILITY, adversarial_summary, summarize
+from .bounds import NAME, PAPER, PROBABILITY, adversarial_summary, by_design, summarize
 
 
 def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=False, select=None) -> list:
@@ -32,7 +32,7 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
     s = summarize(t)
     paths = write_csv_and_parquet(s, results_dir, f"bounds_summary_{ttag}", study="bounds",
                                   **table_provenance(table, quick, select))
-    designs = by_design(t)
+    designs = by_design(t, TARGET_METHODS, ["float32", "float64"])
     if len(designs):
         paths += write_csv_and_parquet(designs, results_dir, f"bounds_by_design_{ttag}", study="bounds",
                                        **table_provenance(table, quick, select))
@@ -88,8 +88,9 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
                        "worst_tightness", "max_err_over_u"]),
           "\n### Tightness by design\n" if len(designs) else "",
           "The median of bound / measured per design, for the target's methods in float32 and float64 "
-          f"(from `results/bounds_by_design_{ttag}.csv`). Where theta is below about sqrt(u) (`small`, "
-          "`tangent`), the computed c = Na.Nb lies within a few u of 1 and acos turns its rounding into an "
+          f"(from `results/bounds_by_design_{ttag}.csv`). For slerp and De Moivre, which take theta from acos, "
+          "where theta is below about sqrt(u) (`small`, `tangent`) the computed c = Na.Nb lies within a few u "
+          "of 1 and acos turns its rounding into an "
           "angle error of order sqrt(u): the bound must allow the worst of those few u, while the computed "
           "c is usually the exact one rounded, so the median there measures the gap between the worst and "
           "the typical rounding of one number, amplified by acos' slope, rather than a sum over paths. In "
@@ -201,22 +202,6 @@ def derivation() -> str:
 # and De Moivre in float32 and float64
 TARGET = 10.0
 TARGET_METHODS = ("gouraud", "phong", "slerp", "demoivre")
-
-
-def by_design(t: pd.DataFrame) -> pd.DataFrame:
-    """The target's methods in float32 and float64: median bound / measured per design and
-    arithmetic (finite cases with a nonzero error), to show where the worst case and the
-    typical error part."""
-    g = t[t.method.isin(TARGET_METHODS) & t.dtype.isin(["float32", "float64"]) & (t.design != "adversarial")]
-    if not len(g):
-        return pd.DataFrame()
-    piv = g.pivot_table(index=["method", "dtype", "arithmetic", "design", "seed", "k", "scanline"],
-                        columns="metric", values="value", aggfunc="first").reset_index()
-    fin = piv[(piv.finite > 0) & (piv.max_err > 0)]
-    out = fin.pivot_table(index=["method", "dtype", "arithmetic"], columns="design", values="tightness",
-                          aggfunc="median").reset_index()
-    out.columns.name = None
-    return out
 
 
 def tightness_note(s: pd.DataFrame, adv: pd.DataFrame) -> str:
