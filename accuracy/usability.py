@@ -27,7 +27,7 @@ from . import inputs, methods, samples
 from .dtypes import resolve as resolve_dtype
 
 MARGIN = 1e-5     # cos(theta) computed in float32 from the rounded normals is within 1e-6
-EXACT_MARGIN = 1e-12     # and in float64, within 1e-15 (``_inside``)
+EXACT_MARGIN = 1e-12     # and in float64, within 1e-15 (``_cosine``)
 
 
 class UnusableWarning(UserWarning):
@@ -82,20 +82,23 @@ def prefilter(method, fmt, backend, setup, eps, kmax) -> tuple[float, float]:
     return usable[0] + 2 * MARGIN, (usable[1] - 2 * MARGIN if usable[1] < 1.0 else np.inf)
 
 
-def _inside(na, nb, usable) -> np.ndarray:
-    """Whether cos(theta) of the rounded normals lies inside ``usable`` by more than
-    ``EXACT_MARGIN``: computed in float64 from the format's values, each vector first
-    scaled by a power of two to a largest component in [0.5, 1) (so that no square under-
-    or overflows, float64 inputs included), then a dot product and two norms of 3-vectors,
-    within 1e-15 of the exact cosine. NaN is never inside."""
-    f64 = resolve_dtype("float64")
-    a, b = inputs.scale_pow2(na, f64), inputs.scale_pow2(nb, f64)
+def _cosine(na, nb, wide) -> np.ndarray:
+    """cos(theta) of rows of (na, nb) in the format ``wide`` (float32 or float64), each
+    vector first scaled by a power of two to a largest component in [0.5, 1)
+    (``inputs.scale_pow2``, as the compiled program's ``checked._cosine``), so that no
+    square or product of squared norms under- or overflows. Columns: numpy's reduction over
+    an axis of 3 is slow."""
+    a, b = inputs.scale_pow2(na, wide), inputs.scale_pow2(nb, wide)
     a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
     with np.errstate(all="ignore"):
-        c = (a0 * b0 + a1 * b1 + a2 * b2) / (np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) * np.sqrt(b0 * b0 + b1 * b1 + b2 * b2))
-    inside = c > usable[0] + EXACT_MARGIN
-    if usable[1] < 1.0:
-        inside &= c < usable[1] - EXACT_MARGIN
+        return (a0 * b0 + a1 * b1 + a2 * b2) / np.sqrt((a0 * a0 + a1 * a1 + a2 * a2) * (b0 * b0 + b1 * b1 + b2 * b2))
+
+
+def _inside(c, usable, margin) -> np.ndarray:
+    """Whether the cosines ``c`` lie inside ``usable`` by ``margin`` (NaN never does)."""
+    inside = c >= usable[0] + margin
+    if usable[1] < 1.0:          # 1.0: within the limit down to theta -> 0
+        inside &= c <= usable[1] - margin
     return inside
 
 
@@ -117,24 +120,17 @@ def warn_if_unusable(method, batch, fmt, backend, setup, eps, rows=None, stackle
     if usable is None:
         suspect = np.ones(rows.size, bool)
     else:
-        # cos(theta) in float32 first (columns: numpy's reduction over an axis of 3 is slow), of
-        # copies scaled by a power of two (as the compiled program's, ``checked._cosine``: no
-        # square under- or overflows), with a margin for its rounding; the few scanlines near
-        # an end are judged in float64
+        # cos(theta) in float32 first, with a margin for its rounding (NaN a suspect); then
+        # the suspects' in float64, within 1e-15 of the exact one: most are inside the usable
+        # range after all (a margin of 1e-5 in float32 is theta within 0.006 of pi), and
+        # clearing them here costs a few operations, not the closed form's
         wide = resolve_dtype("float64" if fmt.name == "float64" else "float32")
-        a, b = (inputs.scale_pow2(v[rows], wide) for v in (batch.na, batch.nb))
-        a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
-        with np.errstate(all="ignore"):
-            c = (a0 * b0 + a1 * b1 + a2 * b2) / np.sqrt((a0 * a0 + a1 * a1 + a2 * a2) * (b0 * b0 + b1 * b1 + b2 * b2))
-        suspect = ~(c >= usable[0] + MARGIN)     # NaN a suspect
-        if usable[1] < 1.0:          # 1.0: within the limit down to theta -> 0
-            suspect |= ~(c <= usable[1] - MARGIN)
+        suspect = ~_inside(_cosine(batch.na[rows], batch.nb[rows], wide), usable, MARGIN)
         if not suspect.any():
             return
-        # the suspects' cosine in float64, within 1e-15 of the exact one: most are inside
-        # the usable range after all (a margin of 1e-5 in float32 is theta within 0.006 of
-        # pi), and clearing them here costs a few operations, not the closed form's
-        suspect[suspect] = ~_inside(batch.na[rows[suspect]], batch.nb[rows[suspect]], usable)
+        ids = rows[suspect]
+        suspect[suspect] = ~_inside(_cosine(batch.na[ids], batch.nb[ids], resolve_dtype("float64")),
+                                    usable, EXACT_MARGIN)
         if not suspect.any():
             return
     idx = rows[suspect]

@@ -209,7 +209,7 @@ def test_the_float64_pass_clears_the_false_suspects_and_keeps_the_true_ones(monk
     ctx.dps = 60
     exact = np.array([float(ctx.fdot(x, y) / (ctx.norm(x) * ctx.norm(y)))
                       for x, y in zip(a.astype(np.float64).tolist(), b.astype(np.float64).tolist())])
-    inside = usability._inside(a, b, (c_lo, 1.0))
+    inside = usability._inside(usability._cosine(a, b, resolve("float64")), (c_lo, 1.0), usability.EXACT_MARGIN)
     assert not (inside & (exact <= c_lo)).any()               # never clears a true suspect
     assert inside[:20].all()                                   # the far ones are cleared
     calls = []

@@ -24,8 +24,8 @@ So beside its radius r a ball may carry an affine part (``Aff``): for its comput
     q^ - m  in  sum_j g_j eps_j + [-rr, rr],     eps_j in [-1, 1],
 
 with one symbol eps_j a shared error (``symbol``: the unsigned rest of a shared value's
-deviation, g_j its size) and rr everything else (every other rounding, the products of deviations, the library
-functions' errors). It is a second enclosure of the same deviation, so each operation
+deviation, g_j its size) and rr everything else (every other rounding, the products of
+deviations, the library functions' errors). It is a second enclosure of the same deviation, so each operation
 keeps r <= sum_j |g_j| + rr (an intersection: both hold), and dropping the affine part is
 always sound - an operation that does not follow it (atan2, a table lookup, a
 recurrence's step: ``Ball.settled``) makes a plain ball of radius r.
@@ -139,8 +139,8 @@ def combine(terms, extra=0.0) -> Aff:
 
 def symbol(b):
     """b with the unsigned rest of its computed deviation carried as a new symbol (a value
-    per scanline or per sample, used along several paths): its part's remainder rr becomes the new
-    symbol's coefficient, beside the symbols it has (g = {..., new: rr}, rr = 0); a plain
+    per scanline or per sample, used along several paths): its part's remainder rr becomes
+    the new symbol's coefficient, beside the symbols it has (g = {..., new: rr}, rr = 0); a plain
     ball's whole radius does (g = {new: r}). Exact: the remainder is one number in
     [-rr, rr], rr eps_new. The ball is otherwise unchanged."""
     from .ball import Ball

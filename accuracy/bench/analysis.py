@@ -25,14 +25,12 @@ TARGET_ENGINE = "jit"        # the engine a user runs for speed; results before 
 def time_analysis(cfg, methods_, log, env=None) -> dict:
     """One record a (method, engine, size): the medians of the analysis and of the kernel (back
     to back, and in the analysis's rounds), in the same run."""
-    from .. import analysis
+    from .. import analysis, shading
 
     t = TARGETS["analysis_speed"]
     dtype, backend = t.params["dtype"], t.params["backend"]
     env = dict(env) if env else machine.environment()
     recs = []
-    from .. import shading
-
     for S, k in cfg.analysis_sizes:
         sets = inputs(cfg.seed, S, cfg.input_sets)
         for m in methods_:
