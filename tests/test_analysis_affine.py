@@ -249,11 +249,13 @@ def test_affine_only_tightens_and_stays_sound(method, dtype, arith):
     ("slerp", "numpy", "random", 1.6), ("slerp", "jax", "random", 1.6), ("phong", "numpy", "random", 1.6),
     ("phong", "jax", "random", 1.6), ("phong", "numpy", "near_pi", 1.3), ("demoivre", "numpy", "near_pi", 1.25)])
 def test_affine_parts_tighten_the_direct_methods(method, arith, design, gain):
-    """The median over 40 float32 scanlines (seed 8200, k = 16) of plain / affine bound.
-    With the norms alone as symbols: 1.45 for slerp, 1.32 for phong (random). With c and
-    theta (the setup's) and Phong's t and N(t) (per pixel) too: slerp 1.86 (numpy) and 1.90
-    (jax), phong 1.84, random; near pi, phong 1.51 and demoivre 1.42 (2026-12-25)."""
-    na, nb, light = _design("float32", design, 40, 8200)
+    """The median over 40 float32 scanlines (k = 16) of plain / affine bound. The floors were
+    set on seed 8200: with the norms alone as symbols, 1.45 for slerp and 1.32 for phong
+    (random); with c and theta (the setup's) and Phong's t and N(t) (per sample) too, slerp
+    1.86 (numpy) and 1.90 (jax), phong 1.84, random; near pi, phong 1.51 and demoivre 1.42
+    (2026-12-25). They are checked on another seed, 8300 (then: slerp 1.89 and 1.92, phong
+    1.98 on both designs, demoivre 1.59)."""
+    na, nb, light = _design("float32", design, 40, 8300)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         tight = analysis.bound(method, na, nb, light, 16, dtype="float32", backend=arith).max(-1)
