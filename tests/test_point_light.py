@@ -352,6 +352,26 @@ def test_specular_near_its_model(light_method, backend):
     assert (err <= allowance).all(), err.max() / _u(dtype)
 
 
+@pytest.mark.parametrize("dtype", ["bfloat16", "float16"])
+def test_the_exponent_is_the_one_the_format_holds(dtype):
+    # as for a directional light (inputs.exponent_in_format): the shininess is rounded once
+    # to the format, the pipelines (both backends) raise to that one, and the truth takes the
+    # same; 257 + 2^-20 is 258 in bfloat16 and 257 in float16 (the truth took 257 + 2^-20)
+    s = 257.0 + 2.0 ** -20
+    held = float(np.float64(s).astype(resolve_dtype(dtype).np_dtype))
+    assert held != s
+    for backend in ("numpy", "jax"):
+        got, ref = (pl.shade_terms("slerp", NA, NB, PERSPECTIVE, K, dtype=dtype, backend=backend, view=VIEW,
+                                   shininess=e).specular for e in (s, held))
+        assert got.tobytes() == ref.tobytes(), backend
+    a, b = (pl.truth.model("slerp", NA, NB, PERSPECTIVE, K, dtype=dtype, view=VIEW, shininess=e, as_mpf=True)
+            for e in (s, held))
+    assert (a == b).all() and (a != 0).any()
+    a, b = (pl.truth.exact(NA, NB, PERSPECTIVE, K, dtype=dtype, view=VIEW, shininess=e, as_mpf=True)
+            for e in (s, held))
+    assert (a == b).all()
+
+
 @pytest.mark.parametrize("light_method", ["per-pixel", "incremental"])
 def test_specular_models_exact_where_the_half_vector_is(light_method):
     # per-pixel normalizes L + V at every pixel and incremental's (N.L + N.V) / sqrt(2 + 2 L.V)

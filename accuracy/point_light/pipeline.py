@@ -129,13 +129,17 @@ def prepare(na, nb, light, k, fmt) -> Prepared:
     return Prepared(batch, flat["na"], flat["nb"], geometry.prepare(light, batch, fmt), k)
 
 
-def _check_options(view, shininess, eps, fallback):
+def _check_options(view, shininess, eps, fallback, fmt=None):
     """The options a point light takes: view and shininess together (the Blinn term), no
-    small-angle fallback. Returns shininess as a float (or None)."""
+    small-angle fallback. Returns shininess as a float (or None): with ``fmt``, the exponent as
+    the format holds it (``inputs.exponent_in_format``, rounded once, as for a directional
+    light), the one the pipeline raises to and the truth takes."""
     shininess = inputs.check_specular(view, shininess)
     if float(eps) != 0.0:
         raise ValueError(f"eps: a point light takes no small-angle fallback (got eps = {eps}); at "
                          "theta = 0 the tangent is 0 and the methods are exact without one")
+    if shininess is not None and fmt is not None:
+        shininess = inputs.exponent_in_format(shininess, fmt)
     return shininess
 
 
@@ -216,7 +220,7 @@ def shade_terms(method, na, nb, light, k, *, light_method="per-pixel", dtype="fl
 
     Returns ``Terms(diffuse, specular)`` (specular None without ``view``).
     """
-    shininess = _check_options(view, shininess, eps, fallback)
+    shininess = _check_options(view, shininess, eps, fallback, resolve_dtype(dtype))
     cfg, b, fmt, m, args = _configure(method, na, nb, light, k, light_method, dtype, backend, setup, normalize)
     if methods.resolve(cfg.light_method)[0].newton:
         ratio = kernels.newton_ratio(b.light, b.k)
@@ -230,7 +234,8 @@ def shade_terms(method, na, nb, light, k, *, light_method="per-pixel", dtype="fl
                              + "; use more pixels (k), incremental, or per-pixel")
     if view is not None:
         cfg = replace(cfg, specular=True)
-        args = args + (prepare_view(view, b, fmt, bool(normalize)), shininess)
+        # the exponent as a scalar of the format, on both backends (``accuracy.shade`` does the same)
+        args = args + (prepare_view(view, b, fmt, bool(normalize)), fmt.np_dtype.type(shininess))
     if backend == "numpy":
         with np.errstate(all="ignore"):
             out, flags = compute(cfg, *args)

@@ -74,7 +74,7 @@ def model(method, na, nb, light, k, *, light_method="per-pixel", dtype="float32"
     fmt = resolve_dtype(dtype)
     ctx = context(_precision(fmt, prec))
     b = pipeline.prepare(na, nb, light, k, fmt)
-    shininess = pipeline._check_options(view, shininess, 0.0, "constant")
+    shininess = pipeline._check_options(view, shininess, 0.0, "constant", fmt)
     views = None if view is None else pipeline.prepare_view(view, b, fmt, bool(normalize))
     cfg = pipeline.Config(m.name, light_method, setup_mod.parse(setup).label, fmt.name, "numpy", b.steps,
                           bool(normalize), b.light.za is not None)
@@ -118,7 +118,7 @@ def exact(na, nb, light, k, *, dtype="float32", normalize=True, prec=None, as_mp
     fmt = resolve_dtype(dtype)
     ctx = context(_precision(fmt, prec))
     b = pipeline.prepare(na, nb, light, k, fmt)
-    shininess = pipeline._check_options(view, shininess, 0.0, "constant")
+    shininess = pipeline._check_options(view, shininess, 0.0, "constant", fmt)
     views = None if view is None else pipeline.prepare_view(view, b, fmt, bool(normalize))
     ks = np.broadcast_to(np.asarray(b.k), (b.size,))
     rows = []
