@@ -21,7 +21,7 @@ error on every case of the bounds sweep):
 
 (angular was the third until 2026-12-25: 0.0031x at theta 1e-7, k = 1, float64 jax. Its
 analysis added jax's float64 atan2 floor, 8, everywhere, where it belongs only to a
-subnormal argument; ``ball_functions._libm_round`` adds it there alone now.)
+subnormal argument; ``ball_libm._libm_round`` adds it there alone now.)
 
 - the blocked and prefix orders of De Moivre in bfloat16 (complex products on
   componentwise balls: a rotated box boxed again, which the sharp rounding - u times the

@@ -122,7 +122,7 @@ def bound(method, na, nb, light, k, *, dtype="float32", backend="jax", setup="ac
     array), float64: the diffuse term's bound, or with ``view`` and ``shininess`` the Blinn
     specular term's, max(0, H.N)^shininess as ``shade`` computes it (H = (L + V) / |L + V|
     in the format, the power by the library's pow at its measured error,
-    ``ball_functions.power``; the exponent rounded once to the format, as ``shade`` passes it to
+    ``ball_libm.power``; the exponent rounded once to the format, as ``shade`` passes it to
     both backends and the truth takes it, ``inputs.exponent_in_format``; 2^-4 <= shininess <=
     2^12, the exponents pow was measured for).
     ``by_operation=True`` returns ``attribute(...)`` instead: the bound and its shares by

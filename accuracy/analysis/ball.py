@@ -383,11 +383,11 @@ def _np_dtype(name):
     return resolve(name).np_dtype
 
 
-# The library functions and array operations on balls live in their own module; they are
-# importable from here, where the analysis's code reaches them (``B.sqrt``, ``B.where``).
-from .ball_functions import (UnitBall, acos, atan2, broadcast_to, clamp_magnitude, concatenate,  # noqa: E402
-                             cos, maximum, minimum, moveaxis, ones_like, power, sin, sqrt, stack,
-                             unit_quotient, where, zeros_like)
+# The library functions (ball_libm) and the exact and array operations on balls (ball_functions)
+# live in their own modules; they are importable from here, where the analysis's code reaches them (``B.sqrt``, ``B.where``).
+from .ball_functions import (UnitBall, broadcast_to, clamp_magnitude, concatenate, maximum,  # noqa: E402
+                             minimum, moveaxis, ones_like, stack, unit_quotient, where, zeros_like)
+from .ball_libm import acos, atan2, cos, power, sin, sqrt  # noqa: E402
 
 __all__ = ["Ball", "Cond", "Model", "model", "sqrt", "acos", "cos", "sin", "atan2", "power", "maximum",
            "minimum", "where", "clamp_magnitude", "unit_quotient", "UnitBall", "stack", "concatenate", "moveaxis", "broadcast_to",

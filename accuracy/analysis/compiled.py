@@ -22,14 +22,14 @@ the side of the bound:
   product with the reciprocal (two roundings where the model has one), (a / b) / c as
   a / (b c) (as many). A centre's division is taken with twice float64's unit roundoff,
   and the margin for a library function's centre and end points is 16 float64 units
-  (``ball_functions._libm_round``: at least 8 ulps for two evaluations, against 4 for
+  (``ball_libm._libm_round``: at least 8 ulps for two evaluations, against 4 for
   glibc's in numpy). The radii's expressions are rounded up by ``radii.UP``, far above
   any of this;
 - XLA on CPU compiles under the LLVM attribute ``denormal-fp-math = preserve-sign``, so
   a float64 subnormal may read as zero, and a radius of zero means "exact" (no
   underflow term follows). Every positive radius is held at 2^-1022 or more
   (``radii._up_traced``), and the centres' underflow unit is the smallest normal, not the
-  subnormal spacing (``Model.sub_c``, ``ball_functions._sub``). What a flush can still
+  subnormal spacing (``Model.sub_c``, ``radii._sub``). What a flush can still
   drop is a term below 2^-1022 inside one expression. Where that makes a radius r (the
   computed value's) zero, the unrounded result it bounds lies within a few 2^-1022 of a
   zero centre, and no nonzero sum, product or quotient of numbers of these formats is

@@ -70,11 +70,17 @@ def _report_divisor(xp, gap):
         checks.append(xp.all((gap <= 0) | (gap >= TINY_DIVISOR)))
 
 
+def _sub(model):
+    """The float64 centres' subnormal spacing, the unit of their underflow: 2^-1074, or in
+    the compiled analysis (XLA may flush subnormals to zero) the smallest normal 2^-1022."""
+    return 2.0 ** -1022 if model.compiled else 2.0 ** -1074
+
+
 def below_tiny(am, r, tiny):
     """Whether a value within r of a centre of magnitude am may lie below the smallest normal
     ``tiny`` (taken wider, never narrower: the UP margin): where a rounding may underflow
     (``ball.Ball._round``) and a library function's subnormal class may apply
-    (``ball_functions._libm_round``)."""
+    (``ball_libm._libm_round``)."""
     return am <= (r + tiny) * UP
 
 
