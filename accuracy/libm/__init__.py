@@ -68,8 +68,8 @@ documented worst case, whichever is larger, plus 1 ulp. ``declared_abs_floor`` i
 0 unless the subnormal class exceeds ``max_ulps_normal`` ulp(exact) somewhere; then it is
 the largest such excess, rounded up to a power of two (valid for any D >= the measured
 worst). Arguments with a non-finite result are counted and named (``not_covered``).
-The package: ``_declared`` (the functions, the literature, the declared errors an
-analysis reads), ``sampling``, ``evaluate`` (as the pipeline calls them; exactly, in
+The package: ``_declared`` (the functions and the declared errors an analysis reads),
+``literature`` (the documented worst cases, each with its source), ``sampling``, ``evaluate`` (as the pipeline calls them; exactly, in
 mpmath), ``errors`` (ulps, classes, summaries), ``grid`` (the exhaustive screens: atan2 over every
 16-bit pair, acos, cos and sin over every float32),
 ``measure`` (the whole measurement). The numbers are in ``accuracy/data/libm_errors.json``, written by
@@ -83,11 +83,12 @@ measurement made on the implementation this process runs, and where none was, th
 
 from ._declared import (  # noqa: F401
     FUNCTIONS, Argument, BACKENDS, DATA, DECLARED_STEP, EXHAUSTIVE, EXHAUSTIVE_FLOAT32, SIMD_FLAGS,
-    GLIBC_DOC, GLIBC_TABLE, every_path, excess_precision_margin, implementation,
-    IEEE_SQRT, JAX_DOC, JAX_TABLE, LAYOUTS, LibFunction, NUMPY_SINCOS_DOC, PI, SAMPLED_MARGIN,
-    SAMPLED, SAMPLES, SAMPLES_SAMPLED_16BIT, SCREEN_CHECKS, SCREEN_REL, SVML_DOC, _CHUNK, _load, _round_up,
+    excess_precision_margin, implementation, LAYOUTS, LibFunction, PI, SAMPLED_MARGIN,
+    SAMPLED, SAMPLES, SAMPLES_SAMPLED_16BIT, SCREEN_CHECKS, SCREEN_REL, _CHUNK, _load, _round_up,
     declare, measurements,
-    declared_abs_floor, declared_abs_floor_exponent_ge_1, declared_abs_floor_result, declared_ulps, in_force, literature, measured_here, record)
+    declared_abs_floor, declared_abs_floor_exponent_ge_1, declared_abs_floor_result, declared_ulps, in_force, measured_here, record)
+from .literature import (  # noqa: F401
+    GLIBC_DOC, GLIBC_TABLE, IEEE_SQRT, JAX_DOC, JAX_TABLE, NUMPY_SINCOS_DOC, SVML_DOC, every_path, literature)
 from .sampling import (  # noqa: F401
     _bounds_ordinal, _emin, _from_ordinal, _interval_uniform, _ordinal, _ordinal_uniform, _tiny,
     _window, format_values, sample)
