@@ -65,6 +65,8 @@ import warnings
 from pathlib import Path
 
 SOURCE = Path(__file__).with_name("recur.cc")
+# the parts recur.cc includes: the formats' arithmetic, the methods' steps, writing the output
+HEADERS = tuple(SOURCE.with_name(n) for n in ("recur_arith.h", "recur_methods.h", "recur_output.h"))
 
 # name -> number of parameters (the kernel's own check repeats it)
 KERNELS = {"demoivre": 4, "singleton": 4, "chebyshev": 3, "reinsch": 4, "prefix": 4, "blocked": 4}
@@ -130,7 +132,7 @@ def _compiler_version(cxx: str) -> str:
 
 
 def build_key(cxx: str | None = None) -> str:
-    """sha256 (hex) of what the built kernels depend on: ``recur.cc``, ``FLAGS`` (with
+    """sha256 (hex) of what the built kernels depend on: ``recur.cc`` and its ``HEADERS``, ``FLAGS`` (with
     ``-march=MARCH``: the build target, this CPU by default), the compiler's version, jaxlib's
     and the CPU's flags (``/proc/cpuinfo``). The library is ``recur-<first 16>.so``;
     ``accuracy.provenance.machine_key`` reuses it. Raises RuntimeError without a compiler."""
@@ -139,7 +141,7 @@ def build_key(cxx: str | None = None) -> str:
     cxx = cxx or compiler()
     if cxx is None:
         raise RuntimeError("no C++ compiler found (set CXX)")
-    key = hashlib.sha256(b"\0".join([SOURCE.read_bytes(), " ".join(FLAGS).encode(),
+    key = hashlib.sha256(b"\0".join([SOURCE.read_bytes(), *(h.read_bytes() for h in HEADERS), " ".join(FLAGS).encode(),
                                      _compiler_version(cxx).encode(), jaxlib.__version__.encode(),
                                      _cpu_signature().encode()]))
     return key.hexdigest()
