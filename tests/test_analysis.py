@@ -20,7 +20,11 @@ DTYPES = ["float16", "bfloat16", "float32", "float64"]
 
 def _check(method, na, nb, light, k, dtype, backend, **kw):
     bound = analysis.bound(method, na, nb, light, k, dtype=dtype, backend=backend, **kw)
-    got = shade(method, na, nb, light, k, dtype=dtype, backend=backend, **kw).astype(np.float64)
+    got = shade(method, na, nb, light, k, dtype=dtype, backend=backend, **kw)
+    # the values come back in the studied format (every method x format x arithmetic runs
+    # here: test_bound_holds_on_unseen_designs)
+    assert got.dtype == FORMATS[dtype].np_dtype, (method, dtype, backend, got.dtype)
+    got = got.astype(np.float64)
     exact = truth.shade(method, na, nb, light, k, dtype=dtype, backend=backend if kw.get("eps") else None,
                         **kw)
     err = np.abs(got - exact)
