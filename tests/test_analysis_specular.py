@@ -69,14 +69,18 @@ def test_specular_bound_holds_over_the_exponents_measured(dtype, shininess):
 
 
 def test_a_bound_is_not_far_above_the_error():
-    """Not only sound: float32, numpy, shininess 16, the cases with a nonzero error: the median
-    bound / measured is below 60 (seed 33000: slerp 10, phong 10, De Moivre 13; on two other
-    seeds 8-33)."""
+    """Not only sound: float32, numpy, shininess 16, the scanlines with a nonzero error: the
+    median bound / measured is below 60. The threshold was set on seed 33000 with 12
+    scanlines (slerp 10, phong 10, De Moivre 13), and on a fresh seed that sample was too
+    small for a median (33500: De Moivre 74, from 8 scanlines); with 48 (31-32 with an
+    error) seeds 33500 and 33600 gave slerp 26 and 18, De Moivre 35 and 15. The test runs on
+    seed 33700, which was not looked at before the threshold and the size were fixed (it
+    gives slerp 21, phong 10, De Moivre 20)."""
     for method in ("slerp", "phong", "demoivre"):
-        err, b = _over(method, "float32", "numpy", 16.0, 16, seed=33000)
+        err, b = _over(method, "float32", "numpy", 16.0, 16, seed=33700, n=16)
         some = err.max(axis=-1) > 0
         ratio = b[some].max(axis=-1) / err[some].max(axis=-1)
-        assert some.sum() >= 8 and np.median(ratio) < 60, (method, ratio)
+        assert some.sum() >= 24 and np.median(ratio) < 60, (method, np.median(ratio), ratio)
 
 
 def test_both_backends_raise_to_the_exponent_the_format_holds():
