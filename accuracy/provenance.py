@@ -252,16 +252,17 @@ PACKAGE = Path(__file__).resolve().parent
 # the error measures.
 VALUE_SOURCES = ("methods/*.py", "setup.py", "shading.py", "backends.py", "native/*.py", "native/*.cc",
                  "native/*.h", "inputs.py", "checked.py", "ops.py", "dtypes.py", "truth.py", "truth_*.py", "samples.py",
-                 "metrics.py", "analysis/*.py", "libm/_declared.py", "data/libm_errors.json",
-                 "point_light/*.py")
+                 "metrics.py", "analysis/*.py", "libm/_declared.py", "libm/literature.py",
+                 "data/libm_errors.json", "point_light/*.py")
 # Sources that never change a value, left out so that a change to them keeps every
 # chunk: reports and figures, the command line, benchmarks and operation counts, the
 # usability warning (it warns, never changes a value), the
 # renderer, the sweep machinery (a chunk's parameters are hashed into its id already),
 # this module, the package's re-exports, and the code that measures the library
-# functions (``libm`` but ``libm/_declared.py``). The rounding-error analysis, the
-# declared library errors it reads (``libm/_declared.py``, ``data/libm_errors.json``)
-# are value code: the bounds study reports them. The study modules (``studies/``) are hashed
+# functions (``libm`` but ``libm/_declared.py`` and ``libm/literature.py``). The
+# rounding-error analysis, the declared library errors it reads (``libm/_declared.py``,
+# the documented ones they take where nothing was measured, ``libm/literature.py``,
+# ``data/libm_errors.json``) are value code: the bounds study reports them. The study modules (``studies/``) are hashed
 # per study, see ``code_hash``; tests/test_sweep.py checks that every source of the
 # package is in exactly one of these classes.
 NOT_VALUE_SOURCES = ("__init__.py", "__main__.py", "bench/*.py", "cli.py", "demo.py", "libm/__init__.py",

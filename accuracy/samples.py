@@ -108,3 +108,19 @@ def corners(dtype: str, design: str, n: int, *, seed: int):
         na, nb, _, theta = scanlines(n, small, seed=seed)
         return na, nb, tangent_light(na, nb), theta
     raise ValueError(f"design: unknown design {design!r}; valid: {', '.join(CORNERS)}")
+
+
+def views(na, nb, light, *, seed: int, highlights: int | None = None):
+    """Unit view directions for the Blinn term, one a scanline (float64): uniform on the
+    sphere, except the first ``highlights`` (default a third, n // 3), set near the mirror of the light about
+    the mid-span normal (V = reflect(L) + 0.3 v, renormalized; not on it, where H.N = 1
+    exactly): there H lies near the normals and max(0, H.N)^s is not small - the highlight,
+    where the power amplifies the error of H.N by s."""
+    na, nb, light = (np.asarray(a, np.float64) for a in (na, nb, light))
+    v = _unit(np.random.default_rng(seed).normal(size=na.shape))
+    hl = slice(0, len(na) // 3 if highlights is None else int(highlights))
+    mid = na[hl] + nb[hl]
+    h = mid / np.maximum(np.linalg.norm(mid, axis=-1, keepdims=True), 1e-300)
+    mirror = 2 * np.sum(light[hl] * h, axis=-1, keepdims=True) * h - light[hl] + 0.3 * v[hl]
+    v[hl] = _unit(mirror)
+    return v

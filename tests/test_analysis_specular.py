@@ -12,24 +12,12 @@ from accuracy.analysis import ball as B
 from accuracy.dtypes import FORMATS
 
 
-def _views(n, seed):
-    v = np.random.default_rng(seed).normal(size=(n, 3))
-    return v / np.linalg.norm(v, axis=1, keepdims=True)
-
-
 def _design(dtype, seed, n=4):
     """Random scanlines and small-angle ones; views random, and a third of them set so that
-    H lies near the normals (the highlight, where x^s is not small)."""
+    H lies near the normals (the highlight, where x^s is not small: ``samples.views``)."""
     parts = [samples.corners(dtype, d, n, seed=seed + i) for i, d in enumerate(("random", "small", "near_pi"))]
     na, nb, light = (np.concatenate([p[j] for p in parts]) for j in range(3))
-    view = _views(len(na), seed + 7)
-    hl = slice(0, len(na) // 3)
-    mid = na[hl] + nb[hl]
-    h = mid / np.maximum(np.linalg.norm(mid, axis=1, keepdims=True), 1e-300)
-    # V near the mirror of L about the mid-span normal (not on it: there H.N = 1 exactly)
-    mirror = 2 * np.sum(light[hl] * h, axis=1, keepdims=True) * h - light[hl] + 0.3 * view[hl]
-    view[hl] = mirror / np.linalg.norm(mirror, axis=1, keepdims=True)
-    return na, nb, light, view
+    return na, nb, light, samples.views(na, nb, light, seed=seed + 7)
 
 
 def _over(method, dtype, backend, shininess, k, seed, n=4):

@@ -362,12 +362,20 @@ def test_bounds_study_holds_the_closed_forms_and_the_search_stays_under_them(tmp
     assert len(adv) == 4 and (adv.evaluated > 0).all()
     assert ((adv.found_over_closed > 0) & (adv.found_over_closed <= 1)).all()
     assert ((adv.found_over_per_pixel > 0) & (adv.found_over_per_pixel <= 1)).all()
+    # the specular block: the Blinn term against its own per-pixel bound, both arithmetics,
+    # measured <= derived; its cases kept out of the diffuse summary
+    spec = bounds.specular_summary(table)
+    assert set(zip(spec.method, spec.arithmetic)) == {(m, a) for m in ("slerp", "reinsch") for a in ("numpy", "jax")}
+    assert (spec.over == 0).all() and (spec.cases == 2 * 6).all() and (spec.shininess == "16").all()
+    assert (spec.median_tightness >= 1).all() and (spec.infinite < spec.cases).all()
+    assert s.cases.sum() == len(bounds.per_case(table)) and not set(bounds.per_case(table).columns) & {"shininess"}
     # the report renders from that table (a selected quick run: its own stamp, nothing committed touched)
     paths = bounds.report(table, results_dir=tmp_path / "results", figures_dir=tmp_path / "figures",
                           paper_dir=tmp_path / "paper", quick=True, select={"method": ["reinsch", "slerp"]})
     md = (tmp_path / "paper" / "bounds.md").read_text()
     assert tmp_path / "paper" / "bounds.md" in paths
     assert "| slerp | float32 |" in md and "| reinsch | float32 |" in md and "The target, median bound" in md
+    assert "### The specular term" in md and "bounds_specular_quick" in md and "- The specular term: over 48 cases" in md
     assert all((tmp_path / "figures" / f"{f}.png").exists() for f in bounds.FIGURES)
     # which library-function declarations the bounds used: recorded per row, said in the report
     from accuracy import libm

@@ -24,7 +24,7 @@ import pandas as pd
 from .. import analysis, shade
 from ..dtypes import resolve as resolve_dtype
 from ..methods import METHODS
-from ..samples import CORNERS, corners, rounded_theta
+from ..samples import CORNERS, corners, rounded_theta, views
 from ..sweep.grid import Block, Grid
 from ._measure import truth_prec
 
@@ -50,6 +50,18 @@ def grid(quick: bool = False) -> Grid:
                                      "design": list(CORNERS), "seed": [2000], "arithmetic": ["numpy", "jax"]},
                             chunk_by=("method", "dtype", "design", "seed"),
                             fixed={"scanlines": 4, "ks": [4096, 65536]}))
+    # the Blinn term max(0, H.N)^s (``analysis.bound`` with view and shininess): every corner
+    # design, views uniform and a third at the highlight (``samples.views``), exponents every
+    # format holds; no closed form covers it, so only the per-pixel bound is measured
+    if quick:
+        spec = dict(dtypes=dtypes, designs=["random", "small"], n=6, ks=[8], shininess=[16.0])
+    else:
+        # 14 methods x 4 formats x 2 arithmetics x 4 designs x 200 scanlines x 3 k x 3 s: 806,400 cases
+        spec = dict(dtypes=dtypes, designs=list(CORNERS), n=200, ks=[1, 8, 64], shininess=[4.0, 32.0, 512.0])
+    blocks.append(Block("specular", {"method": list(METHODS), "dtype": spec["dtypes"], "design": spec["designs"],
+                                     "seed": [4000], "arithmetic": ["numpy", "jax"]},
+                        chunk_by=("method", "dtype", "design", "seed"),
+                        fixed={"scanlines": spec["n"], "ks": spec["ks"], "shininess": spec["shininess"]}))
     blocks.append(Block("adversarial", {"method": list(METHODS), "dtype": dtypes, "seed": [3000],
                                         "arithmetic": ["numpy", "jax"]},
                         chunk_by=("method", "dtype", "seed"), fixed=adv))
@@ -59,7 +71,7 @@ def grid(quick: bool = False) -> Grid:
 def chunk_cost(params) -> float:
     if params.get("block") == "adversarial":
         return float(params["population"] * params["generations"] * sum(params["ks"]))
-    return float(params["scanlines"] * sum(params["ks"]))
+    return float(params["scanlines"] * sum(params["ks"]) * len(params.get("shininess", [None])))
 
 
 def run_adversarial(params) -> pd.DataFrame:
@@ -88,9 +100,69 @@ def run_adversarial(params) -> pd.DataFrame:
     return df
 
 
+def run_specular(params, cache) -> pd.DataFrame:
+    """The specular block: per scanline, k and exponent, the Blinn term's measured error
+    against its per-pixel bound (``analysis.bound`` with ``view`` and ``shininess``)."""
+    method, dtype, design = params["method"], params["dtype"], params["design"]
+    seed = int(params["seed"]) + 17 * list(CORNERS).index(design)
+    na, nb, light, theta = corners(dtype, design, int(params["scanlines"]), seed=seed)
+    view = views(na, nb, light, seed=seed + 7)
+    prec = truth_prec(dtype)
+    rows = []
+    for k in (int(k) for k in params["ks"]):
+        for s in (float(s) for s in params["shininess"]):
+            try:
+                exact = cache.shade(method, na, nb, light, k, dtype=dtype, prec=prec, view=view, shininess=s)
+            except ValueError:        # antipodal rounded normals, or a view opposite to the light
+                continue
+            for arith in params["arithmetic"]:
+                kw = dict(dtype=dtype, backend=arith, view=view, shininess=s)
+                try:
+                    got = shade(method, na, nb, light, k, **kw).astype(np.float64)
+                except ValueError:    # a non-finite result (refused by shade): no case
+                    continue
+                b = analysis.bound(method, na, nb, light, k, **kw)
+                err = np.abs(got - exact)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    tight = np.where(err.max(axis=-1) > 0, b.max(axis=-1) / err.max(axis=-1), np.inf)
+                for i in range(len(theta)):
+                    base = dict(arithmetic=arith, k=k, scanline=i, theta=float(theta[i]), shininess=s)
+                    rows += [dict(base, metric="over", value=float((err[i] > b[i]).sum())),
+                             dict(base, metric="max_err", value=float(err[i].max())),
+                             dict(base, metric="max_value", value=float(np.abs(exact[i]).max())),
+                             dict(base, metric="max_bound", value=float(b[i].max())),
+                             dict(base, metric="tightness", value=float(tight[i])),
+                             dict(base, metric="finite", value=float(np.isfinite(b[i]).all()))]
+    df = pd.DataFrame(rows, columns=["arithmetic", "k", "scanline", "theta", "shininess", "metric", "value"])
+    return _provenance(df, params, seed, prec, term="specular")
+
+
+def _provenance(df, params, seed, prec, term):
+    """The columns every row of a per-pixel block carries."""
+    from .. import libm
+
+    dtype = params["dtype"]
+    df.insert(0, "method", params["method"])
+    df.insert(1, "dtype", dtype)
+    df.insert(2, "design", params["design"])
+    df["term"] = term
+    df["setup"] = "acos"
+    df["seed"] = seed
+    df["scanlines"] = int(params["scanlines"])
+    df["truth_prec"] = prec
+    df["unit_roundoff"] = resolve_dtype(dtype).unit_roundoff
+    df["model"] = "ball arithmetic, per-operation (1+d)+h, libm declared errors"
+    # which declarations were in force, per arithmetic: measured, or the documented worst
+    # cases where this machine's loops are not the ones measured (the bound is looser there)
+    df["libm"] = df.arithmetic.map({a: libm.in_force(dtype, a) for a in ("numpy", "jax")})
+    return df
+
+
 def run_chunk(params, cache) -> pd.DataFrame:
     if params.get("block") == "adversarial":
         return run_adversarial(params)
+    if params.get("block") == "specular":
+        return run_specular(params, cache)
     method, dtype, design = params["method"], params["dtype"], params["design"]
     seed = int(params["seed"]) + 17 * list(CORNERS).index(design)
     na, nb, light, theta = corners(dtype, design, int(params["scanlines"]), seed=seed)
@@ -127,20 +199,7 @@ def run_chunk(params, cache) -> pd.DataFrame:
                          dict(base, metric="prob", value=float(prob[i])),
                          dict(base, metric="prob_over", value=float(err[i].max() > prob[i]))]
     df = pd.DataFrame(rows, columns=["arithmetic", "k", "scanline", "theta", "metric", "value"])
-    df.insert(0, "method", method)
-    df.insert(1, "dtype", dtype)
-    df.insert(2, "design", design)
-    df["setup"] = "acos"
-    df["seed"] = seed
-    df["scanlines"] = int(params["scanlines"])
-    df["truth_prec"] = prec
-    df["unit_roundoff"] = resolve_dtype(dtype).unit_roundoff
-    from .. import libm
-    df["model"] = "ball arithmetic, per-operation (1+d)+h, libm declared errors"
-    # which declarations were in force, per arithmetic: measured, or the documented worst
-    # cases where this machine's loops are not the ones measured (the bound is looser there)
-    df["libm"] = df.arithmetic.map({a: libm.in_force(dtype, a) for a in ("numpy", "jax")})
-    return df
+    return _provenance(df, params, seed, prec, term="diffuse")
 
 
 # -- report ---------------------------------------------------------------------------
@@ -149,10 +208,24 @@ PAPER = "bounds.md"          # the report section, under paper/
 FIGURES = ("bounds_tightness", "bounds_over_theta")
 
 
+def diffuse(table: pd.DataFrame) -> pd.DataFrame:
+    """The diffuse term's per-pixel rows: the adversarial and specular blocks left out (a
+    table from before the specular block has no ``term`` column: all of it is diffuse)."""
+    keep = table.design != "adversarial"
+    if "term" in table:
+        keep &= table.term.fillna("diffuse") != "specular"
+    return table[keep]
+
+
+def specular(table: pd.DataFrame) -> pd.DataFrame:
+    """The specular block's rows (none in a table from before it)."""
+    return table[table.term == "specular"] if "term" in table else table.iloc[:0]
+
+
 def per_case(table: pd.DataFrame) -> pd.DataFrame:
     """One row a case (method, dtype, arithmetic, design, seed, k, scanline), its metrics as
-    columns; the adversarial block left out."""
-    table = table[table.design != "adversarial"]
+    columns; the adversarial and specular blocks left out."""
+    table = diffuse(table)
     return table.pivot_table(index=["method", "dtype", "arithmetic", "design", "seed", "k", "scanline"],
                              columns="metric", values="value", aggfunc="first").reset_index()
 
@@ -175,6 +248,28 @@ def summarize(table: pd.DataFrame) -> pd.DataFrame:
                         worst_tightness=float(fin.tightness.max()) if len(fin) else np.nan,
                         max_err_over_u=float(g.max_err.max() / resolve_dtype(key[1]).unit_roundoff),
                         **_closed_summary(g)))
+    return pd.DataFrame(out)
+
+
+def specular_summary(table: pd.DataFrame) -> pd.DataFrame:
+    """The specular block per (method, dtype, arithmetic): cases (scanline x k x design x
+    exponent), cases over the per-pixel bound, infinite ones, the median and worst bound /
+    measured over the finite cases with an error, the largest error in u, and the exponents."""
+    t = specular(table)
+    if not len(t):
+        return pd.DataFrame()
+    cases = t.pivot_table(index=["method", "dtype", "arithmetic", "design", "seed", "k", "shininess", "scanline"],
+                          columns="metric", values="value", aggfunc="first").reset_index()
+    keys = ["method", "dtype", "arithmetic"]
+    out = []
+    for key, g in cases.groupby(keys, sort=True):
+        fin = finite_cases(g)
+        out.append(dict(zip(keys, key), cases=len(g), over=int((g.over > 0).sum()),
+                        infinite=int((g.finite == 0).sum()),
+                        median_tightness=float(fin.tightness.median()) if len(fin) else np.nan,
+                        worst_tightness=float(fin.tightness.max()) if len(fin) else np.nan,
+                        max_err_over_u=float(g.max_err.max() / resolve_dtype(key[1]).unit_roundoff),
+                        shininess=" ".join(f"{x:g}" for x in sorted(set(g.shininess)))))
     return pd.DataFrame(out)
 
 

@@ -12,7 +12,7 @@ import pandas as pd
 
 from ..dtypes import resolve as resolve_dtype
 from ..methods import METHODS
-from .bounds import NAME, PAPER, PROBABILITY, adversarial_summary, by_design, summarize
+from .bounds import NAME, PAPER, PROBABILITY, adversarial_summary, by_design, diffuse, specular_summary, summarize
 from ._report import table_file
 
 
@@ -29,13 +29,17 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
     sel = f" (selected: {selection(select)})" if select else ""
     refuse_quick_over_full("accuracy.studies.bounds", figures_dir, paper_dir, quick, select)
     mark = stamp(NAME, quick, select)
-    t = table[table.design != "adversarial"]
+    t = diffuse(table)
     s = summarize(t)
     paths = write_csv_and_parquet(s, results_dir, f"bounds_summary_{ttag}", study="bounds",
                                   **table_provenance(table, quick, select))
     designs = by_design(t, TARGET_METHODS, ["float32", "float64"])
     if len(designs):
         paths += write_csv_and_parquet(designs, results_dir, f"bounds_by_design_{ttag}", study="bounds",
+                                       **table_provenance(table, quick, select))
+    spec = specular_summary(table)
+    if len(spec):
+        paths += write_csv_and_parquet(spec, results_dir, f"bounds_specular_{ttag}", study="bounds",
                                        **table_provenance(table, quick, select))
     adv = adversarial_summary(table)
     if len(adv):
@@ -78,10 +82,8 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           "carried as signed symbols (`accuracy.analysis.affine`; numpy's engine, which the study runs), "
           "so that their one error each is not counted once per path. Nothing in it "
           "is fitted. The designs are the corners of `accuracy.samples.corners` (random; theta from 4u to "
-          f"30 sqrt(u); theta within 64u of pi; the light along Nt) on fresh seeds, k in {ks}. The sweep "
-          "measures the diffuse term; the Blinn specular term's bound (`view`, `shininess`: the power at "
-          "pow's measured error) is held to the same, measured <= derived, on fresh seeds for every method, "
-          "format and arithmetic by `tests/test_analysis_specular.py`.\n",
+          f"30 sqrt(u); theta within 64u of pi; the light along Nt) on fresh seeds, k in {ks}: the diffuse "
+          "term, and in a block of its own the Blinn specular term (below).\n",
           _libm_note(t),
           "## Soundness and tightness\n",
           "`cases`: scanlines x k x design; `over`: cases with a sample whose measured error exceeds the "
@@ -103,6 +105,7 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           "both, and the search of the inputs (below) finds errors of its order in both arithmetics.\n"
           if len(designs) else "",
           markdown(designs, list(designs.columns)) if len(designs) else "",
+          _specular_section(spec, ttag),
           "\n## The closed forms\n",
           "Each method declares an a-priori bound in closed form (`accuracy.methods._bound.ClosedBound`, "
           "shown by `accuracy methods`): a sum of named terms derived from the operations its code performs, "
@@ -139,7 +142,7 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           "\n### Derivation\n",
           derivation(),
           "\n## What this says\n",
-          conclusions(s, adv),
+          conclusions(s, adv, spec),
           "\n![bound against measured](../figures/bounds_tightness.png)\n",
           "\n![error and bound over theta and k](../figures/bounds_over_theta.png)\n"]
     Path(paper_dir).mkdir(parents=True, exist_ok=True)
@@ -185,6 +188,26 @@ def _theta_figure(t, figures_dir, note, mark):
         ax.axis("off")
     axes[0, 0].legend(fontsize=5)
     return save(plt, fig, path, note + "; points: measured max error per scanline; lines: the closed form", mark)
+
+
+def _specular_section(spec: pd.DataFrame, ttag: str) -> str:
+    """The specular block's soundness and tightness (none in a table from before it)."""
+    from ._report import markdown
+
+    if not len(spec):
+        return ""
+    return "\n".join([
+        "\n### The specular term\n",
+        "The Blinn term max(0, H.N)^s, H = (L + V) / |L + V| from the same Z as the normal, bounded by "
+        "`analysis.bound(..., view=, shininess=)`: the half vector's sum, norm and division, the dot product, "
+        "the clamp and the power at pow's measured error (`accuracy.libm`; the exponent as the format holds "
+        "it). The designs are the corners again, on seeds of their own, with views uniform on the sphere and "
+        "a third of them near the mirror of the light (`accuracy.samples.views`: the highlight, where "
+        "x^s is not small and the power multiplies the error of H.N by s); the exponents are powers of two, "
+        "which every format holds. No closed form covers this term. From "
+        f"`{table_file('bounds_specular', ttag)}`; `cases`: scanlines x k x design x exponent.\n",
+        markdown(spec, ["method", "dtype", "arithmetic", "cases", "over", "infinite", "median_tightness",
+                        "worst_tightness", "max_err_over_u", "shininess"])])
 
 
 def derivation() -> str:
@@ -240,11 +263,17 @@ def tightness_note(s: pd.DataFrame, adv: pd.DataFrame) -> str:
     return "\n".join(out) + "\n"
 
 
-def conclusions(s: pd.DataFrame, adv: pd.DataFrame | None = None) -> str:
+def conclusions(s: pd.DataFrame, adv: pd.DataFrame | None = None, spec: pd.DataFrame | None = None) -> str:
     from ._report import fmt_num
 
     lines = [f"- Over {int(s.cases.sum())} cases the measured error exceeded the derived bound in "
              f"{int(s.over.sum())}; {int(s.infinite.sum())} cases had a bound that is not finite somewhere."]
+    med = spec[spec.dtype.isin(["float32", "float64"])] if spec is not None and len(spec) else ()
+    if len(med):
+        lines.append(f"- The specular term: over {int(spec.cases.sum())} cases the measured error exceeded its "
+                     f"bound in {int(spec.over.sum())}; {int(spec.infinite.sum())} had a bound not finite "
+                     "somewhere; in float32 and float64 the median bound / measured per method and arithmetic "
+                     f"runs from {fmt_num(med.median_tightness.min())} to {fmt_num(med.median_tightness.max())}.")
     inf = s[s.infinite > 0]
     if len(inf):
         worst = inf.assign(share=inf.infinite / inf.cases).sort_values("share", ascending=False)

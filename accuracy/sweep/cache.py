@@ -115,10 +115,12 @@ class TruthCache:
         return v
 
     def shade(self, method, na, nb, light, k, *, dtype, setup="acos", eps=0.0, fallback="constant",
-              normalize=True, prec=None, backend=None, fell_back=None):
-        """``accuracy.truth.shade`` (diffuse), cached. With ``eps > 0``, ``backend`` (the one
-        the method ran on) or ``fell_back`` (its mask) says which branch it took, as in
-        ``accuracy.truth.shade``; the key holds that branch (see the module docstring)."""
+              normalize=True, prec=None, backend=None, fell_back=None, view=None, shininess=None):
+        """``accuracy.truth.shade`` (diffuse; with ``view`` and ``shininess``, the Blinn term),
+        cached. With ``eps > 0``, ``backend`` (the one the method ran on) or ``fell_back`` (its
+        mask) says which branch it took, as in ``accuracy.truth.shade``; the key holds that
+        branch (see the module docstring). A diffuse call's key is what it was before the
+        specular term came in (the view and exponent enter only when given)."""
         prec = truth_mod.default_precision(resolve_dtype(dtype)) if prec is None else int(prec)
         eps = float(eps)
         branch = "-"
@@ -135,12 +137,14 @@ class TruthCache:
             mask = np.ascontiguousarray(np.asarray(fell_back, bool))
             branch = {"backend": backend if backend is not None else "-", "shape": list(mask.shape),
                       "fell_back": hashlib.sha1(np.packbits(mask, axis=None).tobytes()).hexdigest()}
-        kk = key("shade", (na, nb, light), dtype, code=self.code, method=method, setup=setup, k=int(k),
-                 eps=eps, fallback=fallback if eps > 0 else "-", normalize=bool(normalize), prec=prec,
-                 branch=branch)
+        spec = {} if view is None and shininess is None else {"shininess": float(shininess)}
+        kk = key("shade", (na, nb, light) + (() if view is None else (view,)), dtype, code=self.code,
+                 method=method, setup=setup, k=int(k), eps=eps, fallback=fallback if eps > 0 else "-",
+                 normalize=bool(normalize), prec=prec, branch=branch, **spec)
         return self.get(kk, lambda: truth_mod.shade(method, na, nb, light, int(k), dtype=dtype, setup=setup,
                                                     eps=eps, fallback=fallback, normalize=normalize,
-                                                    prec=prec, fell_back=fell_back))
+                                                    prec=prec, fell_back=fell_back, view=view,
+                                                    shininess=shininess))
 
     def ideal(self, curve, na, nb, light, k, *, dtype, prec=None):
         """``accuracy.truth.ideal`` on inputs rounded to ``dtype``, cached."""
