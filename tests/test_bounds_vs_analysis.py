@@ -10,23 +10,27 @@ finds both. Designs: the corners of ``samples.corners`` (random; theta from 4u t
 30 sqrt(u); within 64u of pi; the light along Nt) on seeds used nowhere else, both
 arithmetics, every format, k in (1, 8, 64).
 
-Known gaps, each a strict xfail naming its family and format with what was measured on
-this design (``XFAIL``); every one is the analysis being looser than the closed form's
-derivation, none a term the closed form misses (the closed forms hold over the measured
-error on every case of the bounds sweep):
+Known gaps (``GAPS``), each a family whose analysis is looser than its closed form's
+derivation somewhere, none a term the closed form misses (the closed forms hold over the
+measured error on every case of the bounds sweep). There the test holds the ratio closed /
+analysis above ``FLOOR`` instead, so that a gap that widens still fails:
 
 - the two-term recurrences (chebyshev, reinsch): the analysis carries a recurrence's
   deviation in one norm (``analysis.recur``: cond(S) times the step's growth per step),
   where the closed form sums the exact gains |U_m(cos phi)| <= min(m + 1, 1 / sin phi);
+- the blocked and prefix orders of De Moivre (complex products on componentwise balls: a
+  rotated box boxed again; in bfloat16 most, and by a few per cent in the other formats);
+- angular (the table's index and its neighbours' interpolation, in every format; most in
+  the 16-bit ones).
 
-(angular was the third until 2026-12-25: 0.0031x at theta 1e-7, k = 1, float64 jax. Its
-analysis added jax's float64 atan2 floor, 8, everywhere, where it belongs only to a
-subnormal argument; ``ball_libm._libm_round`` adds it there alone now.)
-
-- the blocked and prefix orders of De Moivre in bfloat16 (complex products on
-  componentwise balls: a rotated box boxed again, which the sharp rounding - u times the
-  binade, ``radii.binade`` - hides in the other formats on this design; smallest there:
-  0.9992x within the slack, float64 at theta = 4e-8).
+Until 2026-12-25 these were strict xfails per (method, format) measured on one seed
+(6151). An audit on six fresh seeds found angular below its closed form in every format
+(0.63-0.91x in the 16-bit ones), the blocked and prefix orders below it in float16,
+float32 and float64 too (0.95-0.99x), reinsch in float16 at 0.47x, and chebyshev in
+float64 above it everywhere (its strict xfail passed): a per-format list fitted on one
+design does not carry to the next. The smallest ratio on eight seeds (6151, 7151 ... 12151,
+16151, 17151) was 0.47x (reinsch, float16); the floor, 0.25, was then checked on three
+seeds not looked at before (18151, 19151, 20151).
 
 Phong (L.N / |N|, N's radial error carried as one signed symbol) lies below its closed
 form everywhere here; the bounds sweep counts, on its larger design, where a method still
@@ -51,19 +55,17 @@ from accuracy.samples import rounded_theta
 DTYPES = ("float16", "bfloat16", "float32", "float64")
 BACKENDS = ("numpy", "jax")
 KS = (1, 8, 64)
-SEED = 6151           # used nowhere else in the project
+SEEDS = (6151, 16151)   # used nowhere else in the project (the floor was checked on others: above)
 
-XFAIL = {      # (method, format): measured on this design (closed / analysis, the smallest)
-    ("chebyshev", "float32"): "the recurrence's norm-wise propagation (analysis.recur: cond(S) times the "
-                              "step's growth) against the closed form's exact gains |U_m| <= min(m+1, "
-                              "1/sin phi): 0.89x",
-    ("chebyshev", "float64"): "the same: 0.70x at theta 4.0e-8, k = 8 (jax)",
-    ("reinsch", "float16"): "the recurrence's norm-wise propagation (analysis.recur) against the closed "
-                            "form's exact gains: 0.63x at theta 0.126, k = 64",
-    ("demoivre-prefix", "bfloat16"): "complex products on componentwise balls (a rotated box boxed again): "
-                                     "0.93x at theta 2.38, k = 64",
-    ("demoivre-blocked", "bfloat16"): "the same: 0.95x at theta 2.38, k = 64",
+GAPS = {      # method: why its analysis may lie below its closed form (the module docstring)
+    "chebyshev": "the recurrence's norm-wise propagation (analysis.recur: cond(S) times the step's growth) "
+                 "against the closed form's exact gains |U_m| <= min(m+1, 1/sin phi)",
+    "reinsch": "the same",
+    "demoivre-prefix": "complex products on componentwise balls (a rotated box boxed again)",
+    "demoivre-blocked": "the same",
+    "angular": "the table's index and interpolation on balls",
 }
+FLOOR = 0.25    # closed / analysis in a gap family: at least this
 
 
 def slack(dtype) -> float:
@@ -76,18 +78,19 @@ def slack(dtype) -> float:
     return 1.0 + 16 * B.model(fmt, "numpy").uc / fmt.unit_roundoff
 
 
-def _design(dtype):
-    parts = [samples.corners(dtype, d, 3, seed=SEED + 17 * i) for i, d in enumerate(samples.CORNERS)]
+def _design(dtype, seeds=SEEDS):
+    parts = [samples.corners(dtype, d, 3, seed=seed + 17 * i) for seed in seeds
+             for i, d in enumerate(samples.CORNERS)]
     return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
 
 
-def below(name, dtypes=DTYPES):
+def below(name, dtypes=DTYPES, seeds=SEEDS):
     """[(dtype, backend, k, scanline, theta, closed / analysis)] where the closed form is
     below the per-pixel analysis's largest value over n."""
     m = METHODS[name]
     out = []
     for dtype in dtypes:
-        na, nb, light = _design(dtype)
+        na, nb, light = _design(dtype, seeds)
         theta = rounded_theta(na, nb, dtype)
         for k in KS:
             for backend in BACKENDS:
@@ -101,16 +104,14 @@ def below(name, dtypes=DTYPES):
     return out
 
 
-def _param(name, dtype):
-    if (name, dtype) in XFAIL:
-        return pytest.param(name, dtype, marks=pytest.mark.xfail(
-            strict=True, reason=f"{name} in {dtype}: {XFAIL[name, dtype]}"))
-    return pytest.param(name, dtype)
-
-
-@pytest.mark.parametrize("name, dtype", [_param(n, d) for n, m in METHODS.items()
-                                         if not isinstance(m.bound, NoClosedBound) for d in DTYPES])
+@pytest.mark.parametrize("dtype", DTYPES)
+@pytest.mark.parametrize("name", [n for n, m in METHODS.items() if not isinstance(m.bound, NoClosedBound)])
 def test_closed_form_at_or_above_the_analysis(name, dtype):
     bad = below(name, (dtype,))
     worst = sorted(bad, key=lambda r: r[-1])[:5]
-    assert not bad, f"{name}: closed form below the per-pixel analysis in {len(bad)} cases; worst {worst}"
+    if name in GAPS:
+        low = [r for r in bad if not r[-1] >= FLOOR]
+        assert not low, (f"{name} ({GAPS[name]}): closed form below {FLOOR}x the per-pixel analysis in "
+                         f"{len(low)} cases; worst {worst}")
+    else:
+        assert not bad, f"{name}: closed form below the per-pixel analysis in {len(bad)} cases; worst {worst}"

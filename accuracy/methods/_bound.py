@@ -14,8 +14,9 @@ error u, plus the smallest normal tau where the result may underflow; library
 functions within their declared ulps, ``accuracy.libm``). The per-pixel analysis
 (``accuracy.analysis.bound``) runs the code itself on balls and is tighter where the
 balls see what a derivation from theta and k cannot; tests/test_bounds_vs_analysis.py
-holds this closed form at or above it on the corner designs (strict xfails name the
-families where the balls are still the looser of the two, and why).
+holds this closed form at or above it on the corner designs (it names the families where
+the balls are still the looser of the two, and why, and holds the ratio there above a
+stated floor).
 
 Notation (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., ch. 3):
 gamma_j = j u / (1 - j u); D_f the declared ulps of library function f, whose error is

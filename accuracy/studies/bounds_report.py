@@ -112,10 +112,10 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           "under the same rounding model as the per-pixel bound. `closed_over`: cases where the measured error "
           "exceeds it (must be 0); closed tightness: closed form / max measured error; closed vs analysis: "
           "closed form / max per-pixel bound (below 1 where the balls are the looser of the two: "
-          "`tests/test_bounds_vs_analysis.py` holds the closed form above the analysis and names, as strict "
-          "xfails, the method and format pairs where it is not yet and why: the two-term recurrences' norm-wise "
-          "propagation (chebyshev in float32 and float64, reinsch in float16), the blocked and prefix "
-          "products' wrapping in bfloat16; float64 runs "
+          "`tests/test_bounds_vs_analysis.py` holds the closed form above the analysis on fresh seeds, and "
+          "names the families where it is not yet, and why: the two-term recurrences' norm-wise propagation "
+          "(chebyshev, reinsch), the blocked and prefix products' wrapping, angular's table on balls; there it "
+          "holds the ratio above a stated floor, 0.25; float64 runs "
           "with long double centres, whose own rounding, 2^-64 an operation, is the one slack the test allows).\n",
           markdown(s, ["method", "dtype", "arithmetic", "closed_over", "closed_infinite", "median_closed_tightness",
                        "worst_closed_tightness", "closed_below_analysis", "min_closed_vs_analysis",
