@@ -40,7 +40,12 @@ def test_gouraud_has_no_setup_contribution():
     # the setup runs (every method's fields are formed) but nothing of it reaches Gouraud
     setup = [lab for lab in att.parts if any(w in lab for w in ("acos", "phi", "setup", "geometry"))]
     assert setup and all(att.shares()[lab] == 0 for lab in setup), att.top(8)
-    assert att.share_of(lambda lab: "gouraud kernel" in lab or "dot products" in lab) > 0.3
+    # what it has: the inputs' normalization, the end dot products and the kernel's lerp, each
+    # a part, and nothing else but higher-order terms (how the three split depends on the scanline: the kernel and
+    # dot products took 0.28-0.48 on an audit's random ones)
+    ops = ("normalizing the inputs", "gouraud kernel", "dot products")
+    assert all(att.share_of(lambda lab, w=w: w in lab) > 0 for w in ops), att.top(8)
+    assert att.share_of(lambda lab: any(w in lab for w in ops)) == pytest.approx(1.0, abs=1e-6), att.top(8)
 
 
 def test_slerp_near_zero_is_made_by_the_error_of_c():

@@ -63,7 +63,8 @@ def test_a_bound_is_not_far_above_the_error():
     small for a median (33500: De Moivre 74, from 8 scanlines); with 48 (31-32 with an
     error) seeds 33500 and 33600 gave slerp 26 and 18, De Moivre 35 and 15. The test runs on
     seed 33700, which was not looked at before the threshold and the size were fixed (it
-    gives slerp 21, phong 10, De Moivre 20)."""
+    gives slerp 21, phong 10, De Moivre 20; over 120 more seeds an audit found at most 50
+    for slerp and 58 for De Moivre: a guard against a bound gone loose, near its edge)."""
     for method in ("slerp", "phong", "demoivre"):
         err, b = _over(method, "float32", "numpy", 16.0, 16, seed=33700, n=16)
         some = err.max(axis=-1) > 0

@@ -26,8 +26,9 @@ def test_measured_costs():
 @pytest.mark.parametrize("dtype", DTYPES)
 @pytest.mark.parametrize("method", FAST)
 def test_analysis_bound_holds_on_unseen_corners(method, dtype):
-    # tests/test_analysis.py's pattern: the corner designs on seeds 900+, measured <= bound
-    parts = [samples.corners(dtype, d, 5, seed=900 + 10 * DTYPES.index(dtype) + i)
+    # tests/test_analysis.py's pattern (which runs these methods on its seeds 900+), measured
+    # <= bound, on corner designs of their own: seeds 1900+
+    parts = [samples.corners(dtype, d, 5, seed=1900 + 10 * DTYPES.index(dtype) + i)
              for i, d in enumerate(samples.CORNERS)]
     na, nb, light = (np.concatenate([p[i] for p in parts]) for i in range(3))
     exact = truth.shade(method, na, nb, light, 12, dtype=dtype)

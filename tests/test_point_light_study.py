@@ -136,9 +136,12 @@ def test_model_error_laws_on_a_fresh_seed():
     # (study.declared_order) the L-interpolating methods drop to order 1 (a hyperbolic
     # reparametrization of s) and Newton's seed follows the depth, not lambda (order 0).
     # per-pixel and incremental are exact (model error 0). The report's seed is 0: this is 1.
+    # 16 scanlines: with 4, the exponent's bootstrap interval (over scanlines) was too narrow
+    # for Newton's order 0 under perspective on 2 of 40 fresh seeds (an audit's: seeds 5 and
+    # 22); with 16 those and seeds 41-46 hold
     assert all(c.params["seed"] == 0 for c in study.grid(True).chunks())
     methods = ["per-pixel", "incremental", "lerp-L", "slerp-L", "two-rotations", "incremental-newton"]
-    ex = _laws(1, methods)
+    ex = _laws(1, methods, n=16)
     ex = ex[ex.against == "lam"]
     assert set(zip(ex.light_method, ex.projection)) == {(m, p) for m in methods for p in study.PROJECTIONS}
     for _, r in ex.iterrows():

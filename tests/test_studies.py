@@ -53,7 +53,9 @@ def test_remedies_remove_what_they_claim(backend):
         err[v] = np.abs(got.astype(np.float64) - exact).max()
         mod[v] = np.abs(np.hypot(re.astype(np.float64), im.astype(np.float64)) - 1).max()
     assert mod["renorm:16"] < mod["demoivre"] / 10            # renormalizing holds |Z_n| at 1
-    assert err["compensated"] <= 32 * u < err["demoivre"] / 10  # a compensated Z: no drift left
+    # a compensated Z: no drift left, a tenth of De Moivre's error or less (its error itself
+    # varies by scanline: 198-442 u on 40 seeds of an audit, where this ratio stayed above 43)
+    assert err["compensated"] <= 32 * u and err["compensated"] < err["demoivre"] / 10
     assert err["compensated-step"] > err["compensated"] * 10    # the rounded Z itself is most of it
 
 
