@@ -110,17 +110,39 @@ def corners(dtype: str, design: str, n: int, *, seed: int):
     raise ValueError(f"design: unknown design {design!r}; valid: {', '.join(CORNERS)}")
 
 
-def views(na, nb, light, *, seed: int, highlights: int | None = None):
-    """Unit view directions for the Blinn term, one a scanline (float64): uniform on the
-    sphere, except the first ``highlights`` (default a third, n // 3), set near the mirror of the light about
-    the mid-span normal (V = reflect(L) + 0.3 v, renormalized; not on it, where H.N = 1
-    exactly): there H lies near the normals and max(0, H.N)^s is not small - the highlight,
-    where the power amplifies the error of H.N by s."""
+def views(na, nb, light, *, seed: int, highlights: int | None = None, spread: float = 0.05):
+    """Unit view directions for the Blinn term, one a scanline (float64), and which of them
+    sit at a highlight: ``(view, at_highlight)``.
+
+    Uniform on the sphere, except for the first ``highlights`` scanlines (default a third,
+    n // 3): there the half vector is set near the normal n* among Na, Nb and their mid
+    normal that faces the light the most (L.n* > 0): H* = (n* + spread w) / |...| with w a
+    random unit vector orthogonal to n* and w.L >= 0 (so that L.H* > 0), and V = 2 (L.H*) H* - L, the reflection of the unit
+    L about H*, so that (L + V) / |L + V| = H* and max(0, H.N)^s is near 1 where N passes n*:
+    the highlight, where the power multiplies the error of H.N by s. A scanline whose
+    normals all face away from the light (no L.n* > 0) keeps its uniform view and is not a
+    highlight. With L nearly orthogonal to n* (the ``tangent`` design) L + V is small and H
+    is formed from a cancelling sum: a corner of its own."""
     na, nb, light = (np.asarray(a, np.float64) for a in (na, nb, light))
-    v = _unit(np.random.default_rng(seed).normal(size=na.shape))
-    hl = slice(0, len(na) // 3 if highlights is None else int(highlights))
-    mid = na[hl] + nb[hl]
-    h = mid / np.maximum(np.linalg.norm(mid, axis=-1, keepdims=True), 1e-300)
-    mirror = 2 * np.sum(light[hl] * h, axis=-1, keepdims=True) * h - light[hl] + 0.3 * v[hl]
-    v[hl] = _unit(mirror)
-    return v
+    for name, a in (("na", na), ("nb", nb), ("light", light)):
+        if a.ndim != 2 or a.shape[-1] != 3 or a.shape != na.shape:
+            raise ValueError(f"{name}: expected an (n, 3) array like na{na.shape}, got shape {a.shape}")
+    n = len(na)
+    count = n // 3 if highlights is None else highlights
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or not 0 <= count <= n:
+        raise ValueError(f"highlights: expected an integer in 0..{n}, got {highlights!r}")
+    rng = np.random.default_rng(seed)
+    v = _unit(rng.normal(size=na.shape))
+    w = rng.normal(size=na.shape)
+    cand = np.stack([na, nb, _unit(na + nb + 1e-300)], axis=1)           # (n, 3 candidates, 3)
+    cand = _unit(cand)
+    facing = np.einsum("nij,nj->ni", cand, light)
+    best = np.argmax(facing, axis=1)
+    star = cand[np.arange(n), best]
+    w = _unit(w - np.sum(w * star, axis=-1, keepdims=True) * star)
+    w = np.where(np.sum(w * light, axis=-1, keepdims=True) < 0, -w, w)     # L.H* > L.n* > 0: H* faces L
+    h = _unit(star + spread * w)
+    mirror = 2 * np.sum(light * h, axis=-1, keepdims=True) * h - light
+    at = (np.arange(n) < int(count)) & (facing[np.arange(n), best] > 0)
+    v[at] = _unit(mirror[at])
+    return v, at

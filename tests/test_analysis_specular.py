@@ -14,10 +14,10 @@ from accuracy.dtypes import FORMATS
 
 def _design(dtype, seed, n=4):
     """Random scanlines and small-angle ones; views random, and a third of them set so that
-    H lies near the normals (the highlight, where x^s is not small: ``samples.views``)."""
+    H lies near a normal facing the light (the highlight, where x^s is near 1: ``samples.views``)."""
     parts = [samples.corners(dtype, d, n, seed=seed + i) for i, d in enumerate(("random", "small", "near_pi"))]
     na, nb, light = (np.concatenate([p[j] for p in parts]) for j in range(3))
-    return na, nb, light, samples.views(na, nb, light, seed=seed + 7)
+    return na, nb, light, samples.views(na, nb, light, seed=seed + 7)[0]
 
 
 def _over(method, dtype, backend, shininess, k, seed, n=4):
@@ -63,8 +63,10 @@ def test_a_bound_is_not_far_above_the_error():
     small for a median (33500: De Moivre 74, from 8 scanlines); with 48 (31-32 with an
     error) seeds 33500 and 33600 gave slerp 26 and 18, De Moivre 35 and 15. The test runs on
     seed 33700, which was not looked at before the threshold and the size were fixed (it
-    gives slerp 21, phong 10, De Moivre 20; over 120 more seeds an audit found at most 50
-    for slerp and 58 for De Moivre: a guard against a bound gone loose, near its edge)."""
+    gave slerp 21, phong 10, De Moivre 20; over 120 more seeds an audit found at most 50
+    for slerp and 58 for De Moivre: a guard against a bound gone loose, near its edge). With
+    the highlight views of ``samples.views`` made to face the light (2026-12-25; before, two
+    thirds of the "highlights" had H.N <= 0): slerp 20, phong 10, De Moivre 23."""
     for method in ("slerp", "phong", "demoivre"):
         err, b = _over(method, "float32", "numpy", 16.0, 16, seed=33700, n=16)
         some = err.max(axis=-1) > 0
@@ -137,3 +139,28 @@ def test_a_flushed_base_costs_the_power_at_most_the_smallest_normal_when_s_is_at
     # a ball wholly below 0 is exactly 0 after max(., 0): no radius at all
     z = B.maximum(B.Ball(np.array([-0.5]), np.array([1e-3]), np.array([1e-3]), mdl), 0.0)
     assert z.r[0] == 0 and z.e[0] == 0 and (z ** 16.0).r[0] == 0
+
+
+def test_the_highlight_views_put_h_near_a_normal_facing_the_light():
+    """``samples.views``: at a highlight (L.n* > 0 for the normal n* among Na, Nb and their mid
+    normal that faces the light most) the half vector (L + V) / |L + V| lies within the
+    spread, 0.05, of n* (H.n* >= 1 / sqrt(1 + 0.05^2)); the rest are uniform; bad shapes and
+    counts are refused by name."""
+    for design in samples.CORNERS:
+        na, nb, light, _ = samples.corners("float32", design, 60, seed=35000)
+        v, at = samples.views(na, nb, light, seed=35001)
+        np.testing.assert_allclose(np.linalg.norm(v, axis=1), 1.0, rtol=1e-12)
+        cand = np.stack([na, nb, (na + nb) / np.linalg.norm(na + nb, axis=1, keepdims=True)], axis=1)
+        facing = np.einsum("nij,nj->ni", cand, light).max(axis=1) > 0
+        assert not at[20:].any() and (at[:20] == facing[:20]).all() and at.any(), design
+        h = light + v
+        h /= np.linalg.norm(h, axis=1, keepdims=True)
+        near = np.einsum("nij,nj->ni", cand, h).max(axis=1)
+        # (within 1e-5: where L.n* is small, L + V cancels - near_pi: 3e-6)
+        assert (near[at] >= 1 / np.sqrt(1 + 0.05 ** 2) - 1e-5).all(), design
+        # the shininess-512 term is near 1 at the highlight's own normal: x^512 >= 0.5
+        assert (near[at] ** 512 >= 0.5).all(), design
+    with pytest.raises(ValueError, match="light"):
+        samples.views(na, nb, light[:3], seed=1)
+    with pytest.raises(ValueError, match="highlights"):
+        samples.views(na, nb, light, seed=1, highlights=61)

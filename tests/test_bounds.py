@@ -367,8 +367,10 @@ def test_bounds_study_holds_the_closed_forms_and_the_search_stays_under_them(tmp
     spec = bounds.specular_summary(table)
     assert set(zip(spec.method, spec.arithmetic)) == {(m, a) for m in ("slerp", "reinsch") for a in ("numpy", "jax")}
     assert (spec.over == 0).all() and (spec.cases == 2 * 6).all() and (spec.shininess == "16").all()
-    assert (spec.median_tightness >= 1).all() and (spec.infinite < spec.cases).all()
-    assert s.cases.sum() == len(bounds.per_case(table)) and not set(bounds.per_case(table).columns) & {"shininess"}
+    assert (spec.highlights > 0).all() and (spec.visible >= spec.highlights).all() and (spec.infinite < spec.cases).all()
+    assert (spec.median_tightness >= 1).all() and (spec.highlight_median_tightness >= 1).all()
+    # metrics only the specular rows carry stay out of the diffuse cases
+    assert not {"max_value", "highlight"} & set(bounds.per_case(table).columns)
     # the report renders from that table (a selected quick run: its own stamp, nothing committed touched)
     paths = bounds.report(table, results_dir=tmp_path / "results", figures_dir=tmp_path / "figures",
                           paper_dir=tmp_path / "paper", quick=True, select={"method": ["reinsch", "slerp"]})

@@ -54,16 +54,15 @@ def test_the_kernels_build_and_load():
 
 
 @pytest.mark.parametrize("method", KERNELS)
-@pytest.mark.parametrize("dtype,S,k", [("float32", 1, 3), ("float32", 15, 16), ("float32", 33, 64),
-                                       ("float32", 257, 1024), ("float32", 100, 1023), ("float64", 9, 16), ("float64", 70, 300),
+@pytest.mark.parametrize("dtype,S,k", [("float32", 1, 3), ("float32", 15, 16), ("float32", 16, 17),
+                                       ("float32", 33, 64), ("float32", 257, 1024), ("float32", 100, 1023), ("float64", 9, 16), ("float64", 70, 300),
                                        ("float16", 1, 3), ("float16", 16, 17), ("float16", 31, 33),
                                        ("float16", 32, 64), ("float16", 100, 1024),
                                        ("bfloat16", 16, 17), ("bfloat16", 40, 100)])
 def test_bitwise_equal_to_the_xla_loop(monkeypatch, method, dtype, S, k):
     # S around the 16- (float32) and 8-lane (float64) blocks, k + 1 around the 16- and
     # 8-step tiles; k = 1024 and 1023 take the strided-rows and the aligned-lines paths
-    # (recur.cc, row_step); one whole block of 16 lanes alone (S = 16) is bfloat16's, which
-    # computes in float32's lanes
+    # (recur.cc, row_step)
     if dtype == "float16" and not HAS_F16:     # both sides would be the XLA loop
         pytest.skip("no float16 kernels on this CPU")
     na, nb, light, view = _scanlines(S, seed=S * 7 + k)

@@ -323,11 +323,12 @@ def test_strong_perspective_costs_incremental_its_accuracy():
         err[ratio] = np.abs(got - exact).max(), np.abs(per_pixel - exact).max()
     # what holds beyond this one configuration (an audit perturbed it: at 100 incremental's
     # error ranged from 0.23 to 3.4 grey levels, its growth from 100 to 1000 from 3.9x to 98x,
-    # and it stayed above 855x per-pixel's): the error grows with zb / za, incremental loses
-    # what per-pixel shading keeps, and per-pixel stays within a hundredth of a grey level
+    # and it stayed above 855x per-pixel's): the error grows with zb / za, to more than half a
+    # grey level at 1000 (at least 0.23 x 3.9 = 0.9 there), incremental loses what per-pixel
+    # shading keeps, and per-pixel stays within a hundredth of a grey level
     grey = 1 / 255
     assert err[3.0][0] < grey / 10
-    assert err[3.0][0] < err[100.0][0] < err[1000.0][0]
+    assert err[3.0][0] < err[100.0][0] < err[1000.0][0] and err[1000.0][0] > grey / 2
     assert err[100.0][0] > 100 * err[100.0][1]                 # incremental, not the shading, loses it
     assert max(e[1] for e in err.values()) < grey / 100
 

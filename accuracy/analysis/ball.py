@@ -45,8 +45,8 @@ This module holds the ``Ball`` type with its arithmetic (its comparisons' outcom
 ``accuracy.analysis.conditions``; the radii's rounding up and ``binade``,
 ``accuracy.analysis.radii``); the model's constants per format and
 backend are ``accuracy.analysis.rounding``; the library
-functions and array operations on balls are ``accuracy.analysis.ball_functions``
-(importable from here too).
+functions on balls are ``accuracy.analysis.ball_libm``, the exact and array operations
+``accuracy.analysis.ball_functions`` (both importable from here too).
 
 Source of the method: running error analysis (Wilkinson; Higham, *Accuracy and
 Stability of Numerical Algorithms*, 2nd ed., sec. 3.3) carried as midpoint-radius
@@ -292,7 +292,7 @@ class Ball:
         return self._lift(other) / self
 
     def __pow__(self, exponent):
-        """x ** s, a scalar s > 0 on x >= 0 (``ball_functions.power``: the Blinn term)."""
+        """x ** s, a scalar s > 0 on x >= 0 (``ball_libm.power``: the Blinn term)."""
         if isinstance(exponent, Ball) or np.ndim(exponent) != 0:
             raise TypeError("a ball's power takes a scalar exponent (the shininess)")
         return power(self, exponent)

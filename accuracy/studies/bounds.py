@@ -51,8 +51,9 @@ def grid(quick: bool = False) -> Grid:
                             chunk_by=("method", "dtype", "design", "seed"),
                             fixed={"scanlines": 4, "ks": [4096, 65536]}))
     # the Blinn term max(0, H.N)^s (``analysis.bound`` with view and shininess): every corner
-    # design, views uniform and a third at the highlight (``samples.views``), exponents every
-    # format holds; no closed form covers it, so only the per-pixel bound is measured
+    # design, views uniform and a third with H near a normal facing the light (the highlight,
+    # ``samples.views``), exponents every format holds; no closed form covers it, so only the
+    # per-pixel bound is measured
     if quick:
         spec = dict(dtypes=dtypes, designs=["random", "small"], n=6, ks=[8], shininess=[16.0])
     else:
@@ -106,7 +107,7 @@ def run_specular(params, cache) -> pd.DataFrame:
     method, dtype, design = params["method"], params["dtype"], params["design"]
     seed = int(params["seed"]) + 17 * list(CORNERS).index(design)
     na, nb, light, theta = corners(dtype, design, int(params["scanlines"]), seed=seed)
-    view = views(na, nb, light, seed=seed + 7)
+    view, at_highlight = views(na, nb, light, seed=seed + 7)
     prec = truth_prec(dtype)
     rows = []
     for k in (int(k) for k in params["ks"]):
@@ -130,6 +131,7 @@ def run_specular(params, cache) -> pd.DataFrame:
                     rows += [dict(base, metric="over", value=float((err[i] > b[i]).sum())),
                              dict(base, metric="max_err", value=float(err[i].max())),
                              dict(base, metric="max_value", value=float(np.abs(exact[i]).max())),
+                             dict(base, metric="highlight", value=float(at_highlight[i])),
                              dict(base, metric="max_bound", value=float(b[i].max())),
                              dict(base, metric="tightness", value=float(tight[i])),
                              dict(base, metric="finite", value=float(np.isfinite(b[i]).all()))]
@@ -253,8 +255,11 @@ def summarize(table: pd.DataFrame) -> pd.DataFrame:
 
 def specular_summary(table: pd.DataFrame) -> pd.DataFrame:
     """The specular block per (method, dtype, arithmetic): cases (scanline x k x design x
-    exponent), cases over the per-pixel bound, infinite ones, the median and worst bound /
-    measured over the finite cases with an error, the largest error in u, and the exponents."""
+    exponent), cases over the per-pixel bound, infinite ones, and bound / measured - its
+    median and worst over the finite cases with an error whose exact value reaches the
+    format's u somewhere (``visible``; below that the term is 0 in any grey level and the
+    ratio of two tiny numbers, up to 1e14, says nothing), and its median over those at a
+    highlight (``samples.views``) - the largest error in u, and the exponents."""
     t = specular(table)
     if not len(t):
         return pd.DataFrame()
@@ -263,12 +268,16 @@ def specular_summary(table: pd.DataFrame) -> pd.DataFrame:
     keys = ["method", "dtype", "arithmetic"]
     out = []
     for key, g in cases.groupby(keys, sort=True):
+        u = resolve_dtype(key[1]).unit_roundoff
         fin = finite_cases(g)
+        vis = fin[fin.max_value >= u]
+        hl = vis[vis.highlight > 0]
         out.append(dict(zip(keys, key), cases=len(g), over=int((g.over > 0).sum()),
-                        infinite=int((g.finite == 0).sum()),
-                        median_tightness=float(fin.tightness.median()) if len(fin) else np.nan,
-                        worst_tightness=float(fin.tightness.max()) if len(fin) else np.nan,
-                        max_err_over_u=float(g.max_err.max() / resolve_dtype(key[1]).unit_roundoff),
+                        infinite=int((g.finite == 0).sum()), visible=len(vis), highlights=len(hl),
+                        median_tightness=float(vis.tightness.median()) if len(vis) else np.nan,
+                        worst_tightness=float(vis.tightness.max()) if len(vis) else np.nan,
+                        highlight_median_tightness=float(hl.tightness.median()) if len(hl) else np.nan,
+                        max_err_over_u=float(g.max_err.max() / u),
                         shininess=" ".join(f"{x:g}" for x in sorted(set(g.shininess)))))
     return pd.DataFrame(out)
 

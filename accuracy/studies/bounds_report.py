@@ -201,13 +201,19 @@ def _specular_section(spec: pd.DataFrame, ttag: str) -> str:
         "The Blinn term max(0, H.N)^s, H = (L + V) / |L + V| from the same Z as the normal, bounded by "
         "`analysis.bound(..., view=, shininess=)`: the half vector's sum, norm and division, the dot product, "
         "the clamp and the power at pow's measured error (`accuracy.libm`; the exponent as the format holds "
-        "it). The designs are the corners again, on seeds of their own, with views uniform on the sphere and "
-        "a third of them near the mirror of the light (`accuracy.samples.views`: the highlight, where "
-        "x^s is not small and the power multiplies the error of H.N by s); the exponents are powers of two, "
-        "which every format holds. No closed form covers this term. From "
-        f"`{table_file('bounds_specular', ttag)}`; `cases`: scanlines x k x design x exponent.\n",
-        markdown(spec, ["method", "dtype", "arithmetic", "cases", "over", "infinite", "median_tightness",
-                        "worst_tightness", "max_err_over_u", "shininess"])])
+        "it). The designs are the corners again, on seeds of their own, with views uniform on the sphere "
+        "except a third, set so that H lies within 0.05 of the normal (Na, Nb or their mid normal) that faces "
+        "the light most (`accuracy.samples.views`: the highlight, where x^s is near 1 and the power "
+        "multiplies the error of H.N by s; in the `tangent` design L + V nearly cancels there); the "
+        "exponents are powers of two, which every format holds. No closed form covers this term. From "
+        f"`{table_file('bounds_specular', ttag)}`; `cases`: scanlines x k x design x exponent. Tightness "
+        "(bound / measured) is taken over the `visible` cases, those with an error and an exact value of at "
+        "least u somewhere: below that the term is 0 in every grey level, and the ratio of two tiny numbers "
+        "(up to 1e14 where x^512 is 1e-31) says nothing; `highlights`: the visible cases at a highlight, "
+        "and their median beside the whole's.\n",
+        markdown(spec, ["method", "dtype", "arithmetic", "cases", "over", "infinite", "visible", "highlights",
+                        "median_tightness", "worst_tightness", "highlight_median_tightness", "max_err_over_u",
+                        "shininess"])])
 
 
 def derivation() -> str:
@@ -268,12 +274,15 @@ def conclusions(s: pd.DataFrame, adv: pd.DataFrame | None = None, spec: pd.DataF
 
     lines = [f"- Over {int(s.cases.sum())} cases the measured error exceeded the derived bound in "
              f"{int(s.over.sum())}; {int(s.infinite.sum())} cases had a bound that is not finite somewhere."]
-    med = spec[spec.dtype.isin(["float32", "float64"])] if spec is not None and len(spec) else ()
-    if len(med):
+    if spec is not None and len(spec):
+        med = spec[spec.dtype.isin(["float32", "float64"])]
         lines.append(f"- The specular term: over {int(spec.cases.sum())} cases the measured error exceeded its "
                      f"bound in {int(spec.over.sum())}; {int(spec.infinite.sum())} had a bound not finite "
-                     "somewhere; in float32 and float64 the median bound / measured per method and arithmetic "
-                     f"runs from {fmt_num(med.median_tightness.min())} to {fmt_num(med.median_tightness.max())}.")
+                     "somewhere" + ("; in float32 and float64 the median bound / measured (visible cases) per "
+                                    f"method and arithmetic runs from {fmt_num(med.median_tightness.min())} to "
+                                    f"{fmt_num(med.median_tightness.max())}, at the highlights from "
+                                    f"{fmt_num(med.highlight_median_tightness.min())} to "
+                                    f"{fmt_num(med.highlight_median_tightness.max())}." if len(med) else "."))
     inf = s[s.infinite > 0]
     if len(inf):
         worst = inf.assign(share=inf.infinite / inf.cases).sort_values("share", ascending=False)

@@ -137,7 +137,10 @@ class TruthCache:
             mask = np.ascontiguousarray(np.asarray(fell_back, bool))
             branch = {"backend": backend if backend is not None else "-", "shape": list(mask.shape),
                       "fell_back": hashlib.sha1(np.packbits(mask, axis=None).tobytes()).hexdigest()}
-        spec = {} if view is None and shininess is None else {"shininess": float(shininess)}
+        from ..inputs import check_specular
+
+        shininess = check_specular(view, shininess)        # both or neither, a finite exponent > 0
+        spec = {} if shininess is None else {"shininess": shininess}
         kk = key("shade", (na, nb, light) + (() if view is None else (view,)), dtype, code=self.code,
                  method=method, setup=setup, k=int(k), eps=eps, fallback=fallback if eps > 0 else "-",
                  normalize=bool(normalize), prec=prec, branch=branch, **spec)
