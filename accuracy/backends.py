@@ -102,7 +102,9 @@ def _no_native(name, params, steps):
     return None
 
 
-def _value(x):
+def _value(x, numpy_only=False):
+    """``Backend.shared`` of the array backends: the value itself (``numpy_only``: see
+    ``accuracy.analysis.arith.BallOps.shared``)."""
     return x
 
 

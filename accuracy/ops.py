@@ -42,10 +42,11 @@ class ArrayOps:
         return v
 
     @staticmethod
-    def shared(x):
+    def shared(x, numpy_only=False):
         """A value computed once and used along several paths (the norm a vector is divided
         by, c = Na . Nb, theta): the rounding-error analysis carries its error as a signed
-        symbol (``accuracy.analysis.affine``); the value itself, here."""
+        symbol (``accuracy.analysis.affine``; ``numpy_only``: under numpy's arithmetic only,
+        ``BallOps.shared``); the value itself, here."""
         return x
 
     def to_int(self, x):
@@ -111,7 +112,7 @@ class MpOps:
         return v
 
     @staticmethod
-    def shared(x):
+    def shared(x, numpy_only=False):
         return x
 
     def const(self, x):

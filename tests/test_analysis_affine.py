@@ -247,7 +247,8 @@ def test_affine_only_tightens_and_stays_sound(method, dtype, arith):
 
 @pytest.mark.parametrize("method,arith,design,gain", [
     ("slerp", "numpy", "random", 1.6), ("slerp", "jax", "random", 1.6), ("phong", "numpy", "random", 1.6),
-    ("phong", "jax", "random", 1.6), ("phong", "numpy", "near_pi", 1.3), ("demoivre", "numpy", "near_pi", 1.25)])
+    ("phong", "numpy", "near_pi", 1.3), ("demoivre", "numpy", "near_pi", 1.25)])
+# (Phong under jax carries no symbols for N(t) since 2026-12-25: BallOps.shared, numpy only)
 def test_affine_parts_tighten_the_direct_methods(method, arith, design, gain):
     """The median over 40 float32 scanlines (k = 16) of plain / affine bound. The floors were
     set on seed 8200: with the norms alone as symbols, 1.45 for slerp and 1.32 for phong

@@ -164,3 +164,22 @@ def test_the_highlight_views_put_h_near_a_normal_facing_the_light():
         samples.views(na, nb, light[:3], seed=1)
     with pytest.raises(ValueError, match="highlights"):
         samples.views(na, nb, light, seed=1, highlights=61)
+
+
+def test_phong_under_jax_near_pi_at_a_highlight():
+    """The bounds sweep's specular block (full form, 2026-12-25) found Phong under jax over
+    its bound: near_pi, seed 4034, k = 64, float32 and float64, at highlights, measured 1.71x
+    the bound; the signed symbols of N(t) assumed one rounding of it in all its uses, which
+    XLA does not give (``BallOps.shared``: numpy only now). Four of those scanlines, s = 4:
+    1.75x on the previous code, 0.29 now."""
+    na, nb, light, _ = samples.corners("float32", "near_pi", 200, seed=4034)
+    view, at = samples.views(na, nb, light, seed=4041)
+    i = [39, 44, 51, 59]
+    assert at[i].all()
+    kw = dict(dtype="float32", backend="jax", view=view[i], shininess=4.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        b = analysis.bound("phong", na[i], nb[i], light[i], 64, **kw)
+        got = shade("phong", na[i], nb[i], light[i], 64, **kw).astype(np.float64)
+    err = np.abs(got - np.asarray(truth.shade("phong", na[i], nb[i], light[i], 64, **kw), np.float64))
+    assert (err <= b).all() and err.max() > 0, float(np.max(err / np.maximum(b, 1e-300)))

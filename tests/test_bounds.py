@@ -132,8 +132,10 @@ PIXEL_RECORDED = {
     ("gouraud", "bfloat16", "jax", 8): 8.111,
     ("gouraud", "float64", "numpy", 64): 8.034,
     ("phong", "float32", "numpy", 16): 6.930,
-    ("phong", "float32", "jax", 16): 6.930,
-    ("phong", "bfloat16", "jax", 8): 7.382,
+    # jax: N(t) without its signed symbols since 2026-12-25 (BallOps.shared, numpy only: a
+    # soundness fix; 6.930 and 7.382 before, a bound the specular block found exceeded)
+    ("phong", "float32", "jax", 16): 11.362,
+    ("phong", "bfloat16", "jax", 8): 11.912,
     ("phong", "float64", "numpy", 64): 7.041,
     ("slerp", "float32", "numpy", 16): 14.544,
     ("slerp", "float32", "jax", 16): 15.450,

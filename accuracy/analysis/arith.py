@@ -62,11 +62,19 @@ class BallOps:
             v = B.unit_quotient(v, of[0], of[1], g3)
         return v
 
-    def shared(self, x):
+    def shared(self, x, numpy_only=False):
         """A value used along several paths (the norm a vector is divided by, c, theta,
         Phong's N(t)): the unsigned rest of its computed deviation becomes a symbol of
         ``accuracy.analysis.affine`` (``affine.symbol``), which every use shares with its
-        sign (where the model carries them: ``Model.affine``)."""
+        sign (where the model carries them: ``Model.affine``). ``numpy_only``: a value that
+        only numpy's arithmetic is known to compute once for all its uses; under jax it
+        stays a plain ball. Phong's N(t) is one: under jax, with the specular channel, the
+        symbols gave a bound the measured error exceeded (1.71x; the bounds sweep's specular
+        block, near pi at a highlight), where the plain balls hold; XLA fuses N(t) into
+        several consumers and rewrites L.N / |N| as L.N * rsqrt(|N|^2), so its uses need not
+        see one rounding of it."""
+        if numpy_only and self.model.backend == "jax":
+            return x
         return affine.symbol(x) if isinstance(x, Ball) and self.model.affine else x
 
     def _unsupported(self, *a, **k):

@@ -16,10 +16,11 @@ def phong(na, nb, w, k, steps, *, bk, fmt):
     t = bk.shared(sample_ratio(k, steps, bk, fmt))        # in s = 1 - t and beside it
     s = 1.0 - t
     # N(t)'s error reaches I along L.N and along |N|, and its radial part cancels between
-    # them (I is scale-invariant): the analysis carries each component's as a symbol
-    nx = bk.shared(s * na[..., 0, None] + t * nb[..., 0, None])
-    ny = bk.shared(s * na[..., 1, None] + t * nb[..., 1, None])
-    nz = bk.shared(s * na[..., 2, None] + t * nb[..., 2, None])
+    # them (I is scale-invariant): the analysis carries each component's as a symbol, under
+    # numpy's arithmetic only (XLA need not give its uses one rounding: BallOps.shared)
+    nx = bk.shared(s * na[..., 0, None] + t * nb[..., 0, None], numpy_only=True)
+    ny = bk.shared(s * na[..., 1, None] + t * nb[..., 1, None], numpy_only=True)
+    nz = bk.shared(s * na[..., 2, None] + t * nb[..., 2, None], numpy_only=True)
     num = w[..., 0, None] * nx + w[..., 1, None] * ny + w[..., 2, None] * nz
     return num / bk.xp.sqrt(nx * nx + ny * ny + nz * nz)
 
