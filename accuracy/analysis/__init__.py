@@ -47,8 +47,15 @@ ASSUMPTIONS = (
     "--xla_cpu_enable_fast_math, nor --xla_cpu_enable_fast_min_max, which may drop a NaN; "
     "checked, as absl parses the flags), numpy evaluates as written; contraction into fused "
     "multiply-adds is covered (an unrounded product is a case of the model); a value the "
-    "code computes once (a norm, c, theta, Phong's t and N(t)) is one value in every use, recomputed "
-    "or not (accuracy.analysis.affine)",
+    "code computes once (a norm, c, theta, Phong's t; Phong's N(t) under numpy only) is one value "
+    "in every use, recomputed or not (accuracy.analysis.affine; under jax, N(t) broke this: "
+    "BallOps.shared)",
+    "a division x / y is one rounding. Not yet so under jax: XLA's algebraic simplifier rewrites "
+    "x / sqrt(z) as x * rsqrt(z), rsqrt(z) = 1 / sqrt(z) on the CPU, one rounding more (seen "
+    "2026-12-25 in the optimized HLO of the normalizations and of Phong's L.N / |N|); the jax "
+    "bound does not model it yet. Every case of the bounds sweep lies within the bound (2,364,392 "
+    "cases; the 18 Phong ones with N(t)'s fix, which only loosens it), but that is evidence and "
+    "not a proof: an open gap",
     "subnormals kept or flushed to zero: either moves a value by less than the smallest normal, "
     "which every operation whose result may be that small adds to its radius",
     "library functions (sqrt, acos, atan2, cos, sin; pow for the specular term) within the errors measured for the "
