@@ -117,8 +117,9 @@ def views(na, nb, light, *, seed: int, highlights: int | None = None, spread: fl
     Uniform on the sphere, except for the first ``highlights`` scanlines (default a third,
     n // 3): there the half vector is set near the normal n* among Na, Nb and their mid
     normal that faces the light the most (L.n* > 0): H* = (n* + spread w) / |...| with w a
-    random unit vector orthogonal to n* and w.L >= 0 (so that L.H* > 0), and V = 2 (L.H*) H* - L, the reflection of the unit
-    L about H*, so that (L + V) / |L + V| = H* and max(0, H.N)^s is near 1 where N passes n*:
+    random unit vector orthogonal to n* and w.L >= 0 (so that L.H* > 0), and
+    V = 2 (L.H*) H* - L, the reflection of the unit L about H*, so that
+    (L + V) / |L + V| = H* and max(0, H.N)^s is near 1 where N passes n*:
     the highlight, where the power multiplies the error of H.N by s. A scanline whose
     normals all face away from the light (no L.n* > 0) keeps its uniform view and is not a
     highlight. With L nearly orthogonal to n* (the ``tangent`` design) L + V is small and H

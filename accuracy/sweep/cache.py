@@ -33,6 +33,7 @@ import numpy as np
 
 from .. import truth as truth_mod
 from ..dtypes import resolve as resolve_dtype
+from ..inputs import check_specular
 from .store import TMP_PREFIX
 
 
@@ -137,8 +138,6 @@ class TruthCache:
             mask = np.ascontiguousarray(np.asarray(fell_back, bool))
             branch = {"backend": backend if backend is not None else "-", "shape": list(mask.shape),
                       "fell_back": hashlib.sha1(np.packbits(mask, axis=None).tobytes()).hexdigest()}
-        from ..inputs import check_specular
-
         shininess = check_specular(view, shininess)        # both or neither, a finite exponent > 0
         spec = {} if shininess is None else {"shininess": shininess}
         kk = key("shade", (na, nb, light) + (() if view is None else (view,)), dtype, code=self.code,
