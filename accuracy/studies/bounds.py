@@ -227,9 +227,22 @@ def specular(table: pd.DataFrame) -> pd.DataFrame:
 def per_case(table: pd.DataFrame) -> pd.DataFrame:
     """One row a case (method, dtype, arithmetic, design, seed, k, scanline), its metrics as
     columns; the adversarial and specular blocks left out."""
-    table = diffuse(table)
-    return table.pivot_table(index=["method", "dtype", "arithmetic", "design", "seed", "k", "scanline"],
+    return _cases(diffuse(table))
+
+
+def _cases(table: pd.DataFrame, *extra) -> pd.DataFrame:
+    """One row a case of ``table``'s rows (``extra``: index columns beside the scanline's)."""
+    return table.pivot_table(index=["method", "dtype", "arithmetic", "design", "seed", "k", *extra, "scanline"],
                              columns="metric", values="value", aggfunc="first").reset_index()
+
+
+def _counts(g: pd.DataFrame, fin: pd.DataFrame, dtype: str) -> dict:
+    """A group of cases: how many, how many over the bound or with an infinite bound, the
+    median and worst bound / measured over the cases ``fin``, the largest error in u."""
+    return dict(cases=len(g), over=int((g.over > 0).sum()), infinite=int((g.finite == 0).sum()),
+                median_tightness=float(fin.tightness.median()) if len(fin) else np.nan,
+                worst_tightness=float(fin.tightness.max()) if len(fin) else np.nan,
+                max_err_over_u=float(g.max_err.max() / resolve_dtype(dtype).unit_roundoff))
 
 
 def finite_cases(cases: pd.DataFrame) -> pd.DataFrame:
@@ -243,13 +256,7 @@ def summarize(table: pd.DataFrame) -> pd.DataFrame:
     keys = ["method", "dtype", "arithmetic"]
     out = []
     for key, g in per_case(table).groupby(keys, sort=True):
-        fin = finite_cases(g)
-        out.append(dict(zip(keys, key), cases=len(g), over=int((g.over > 0).sum()),
-                        infinite=int((g.finite == 0).sum()),
-                        median_tightness=float(fin.tightness.median()) if len(fin) else np.nan,
-                        worst_tightness=float(fin.tightness.max()) if len(fin) else np.nan,
-                        max_err_over_u=float(g.max_err.max() / resolve_dtype(key[1]).unit_roundoff),
-                        **_closed_summary(g)))
+        out.append(dict(zip(keys, key), **_counts(g, finite_cases(g), key[1]), **_closed_summary(g)))
     return pd.DataFrame(out)
 
 
@@ -263,21 +270,14 @@ def specular_summary(table: pd.DataFrame) -> pd.DataFrame:
     t = specular(table)
     if not len(t):
         return pd.DataFrame()
-    cases = t.pivot_table(index=["method", "dtype", "arithmetic", "design", "seed", "k", "shininess", "scanline"],
-                          columns="metric", values="value", aggfunc="first").reset_index()
     keys = ["method", "dtype", "arithmetic"]
     out = []
-    for key, g in cases.groupby(keys, sort=True):
-        u = resolve_dtype(key[1]).unit_roundoff
+    for key, g in _cases(t, "shininess").groupby(keys, sort=True):
         fin = finite_cases(g)
-        vis = fin[fin.max_value >= u]
+        vis = fin[fin.max_value >= resolve_dtype(key[1]).unit_roundoff]
         hl = vis[vis.highlight > 0]
-        out.append(dict(zip(keys, key), cases=len(g), over=int((g.over > 0).sum()),
-                        infinite=int((g.finite == 0).sum()), visible=len(vis), highlights=len(hl),
-                        median_tightness=float(vis.tightness.median()) if len(vis) else np.nan,
-                        worst_tightness=float(vis.tightness.max()) if len(vis) else np.nan,
+        out.append(dict(zip(keys, key), **_counts(g, vis, key[1]), visible=len(vis), highlights=len(hl),
                         highlight_median_tightness=float(hl.tightness.median()) if len(hl) else np.nan,
-                        max_err_over_u=float(g.max_err.max() / u),
                         shininess=" ".join(f"{x:g}" for x in sorted(set(g.shininess)))))
     return pd.DataFrame(out)
 
