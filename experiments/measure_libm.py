@@ -100,10 +100,11 @@ def run(cfg: Config, log=print) -> dict:
             elif not cfg.exhaustive_16bit and not (fn == "atan2" and cfg.grid_y_stride > 1):
                 samples = cfg.samples_16bit
             t = time.perf_counter()
-            out = libm.measure_backends(fn, dt, cfg.backends, samples=samples, seed=cfg.seed,
+            backends = tuple(b for b in cfg.backends if b in libm.FUNCTIONS[fn].backends)
+            out = libm.measure_backends(fn, dt, backends, samples=samples, seed=cfg.seed,
                                         grid_y_stride=cfg.grid_y_stride,
                                         exhaustive_float32=cfg.exhaustive_float32)
-            for b in cfg.backends:
+            for b in backends:
                 rec = libm.declare(out[b])
                 records.append(rec)
                 log(f"{fn:6s} {dt:9s} {b:6s} n={rec['n_inputs']:>10d} exhaustive={str(rec['exhaustive']):5s} "
@@ -137,7 +138,7 @@ def same_implementations(a: dict, b: dict) -> bool:
 
 def _complete(meas: dict) -> bool:
     keys = {_key(r) for r in meas["records"]}
-    return all((f, d, b) in keys for f in libm.FUNCTIONS for d in DTYPES for b in libm.BACKENDS)
+    return all((f, d, b) in keys for f, fn in libm.FUNCTIONS.items() for d in DTYPES for b in fn.backends)
 
 
 def merge(old: dict | None, new: dict) -> dict:

@@ -66,7 +66,7 @@ DIFFUSE = ("acos", "atan2", "cos", "sin", "sqrt")
 def test_data_covers_every_function_format_and_backend(data):
     assert data["schema"] == 2 and data["unit"] and data["bound"]
     want = {(f, d, b) for f in DIFFUSE for d in DTYPES for b in libm.BACKENDS}
-    every = {(f, d, b) for f in libm.FUNCTIONS for d in DTYPES for b in libm.BACKENDS}
+    every = {(f, d, b) for f, fn in libm.FUNCTIONS.items() for d in DTYPES for b in fn.backends}
     assert every <= {k for meas in libm.measurements(data) for k in _records(meas)}, "a function nobody measured"
     impls = []
     for meas in libm.measurements(data):
@@ -180,7 +180,8 @@ def test_measurements_merge_by_implementation():
 
     def meas(impl, fns, value, date="d", dtypes=DTYPES, backends=libm.BACKENDS):
         recs = [{"function": f, "dtype": d, "backend": b, "implementation": {"cpu": impl} if impl else None,
-                 "max_ulps_normal": value} for f in fns for d in dtypes for b in backends]
+                 "max_ulps_normal": value} for f in fns for d in dtypes for b in backends
+                if b in libm.FUNCTIONS[f].backends]
         return {"date": date, "config": {}, "seconds": 1.0, "machine": {"cpu": impl or "?"}, "records": recs}
 
     every = list(libm.FUNCTIONS)
@@ -327,7 +328,7 @@ def _fresh_check(function, dtype, rec_by_backend):
 @pytest.mark.parametrize("dtype", DTYPES)
 @pytest.mark.parametrize("function", sorted(libm.FUNCTIONS))
 def test_fresh_sample_within_declared(function, dtype):
-    recs = {b: libm.record(function, dtype, b) for b in libm.BACKENDS}
+    recs = {b: libm.record(function, dtype, b) for b in libm.FUNCTIONS[function].backends}
     _fresh_check(function, dtype, recs)
 
 

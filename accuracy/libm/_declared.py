@@ -25,7 +25,7 @@ SAMPLED = ("pow",)
 SAMPLES_SAMPLED_16BIT = 1 << 18
 # one-argument functions measured over every float32 of their domain (by a float64 screen:
 # ``grid._bits_measure``); sqrt is correctly rounded by IEEE 754, so its sample only confirms it
-EXHAUSTIVE_FLOAT32 = ("acos", "cos", "sin")
+EXHAUSTIVE_FLOAT32 = ("acos", "cos", "sin", "rsqrt")
 # jax computes the 16-bit formats in float32 and may keep an argument in float32 rather
 # than round it to the format (excess precision): the function's value at a float32 argument
 # rounded once to the format errs by 0.5 ulp plus float32's own error, < 2 ulps of float32,
@@ -67,6 +67,12 @@ class LibFunction:
     special: tuple = ()         # (one-argument) points with dense windows of samples
     min_norm2: float = 0.0      # (two-argument) the domain keeps pairs with y^2 + x^2 >= min_norm2
     finite_power: bool = False  # (pow) the domain keeps pairs whose x^s is below the format's overflow
+    backends: tuple = BACKENDS  # the backends whose arithmetic calls it (rsqrt: XLA's rewrite only)
+
+    @property
+    def jax_call(self) -> str:
+        """The jax function measured: jax.numpy's, or lax's where jax.numpy has none (rsqrt)."""
+        return f"jax.{'numpy' if self.ufunc != 'rsqrt' else 'lax'}.{self.ufunc}"
 
     @property
     def arity(self) -> int:
@@ -134,6 +140,16 @@ FUNCTIONS: dict[str, LibFunction] = {
         "setup.geometry: |Nu|, |Na x Nb|; halving and maclaurin-half setups; methods/phong.py and "
         "shading.normalize: |v| of any vector, so every finite non-negative argument",
         (0.0, 1.0, 2.0, 4.0)),
+    # no line of the code calls it: XLA's algebraic simplifier rewrites x / sqrt(z) as
+    # x * rsqrt(z) (and x / broadcast(sqrt(z)) as x * broadcast(rsqrt(z))), so every
+    # normalization and Phong's L.N / |N| under jax runs it; on the CPU it is an estimate
+    # refined by Newton's iteration, not 1 / sqrt (float32: 1.74 ulps on this machine)
+    "rsqrt": LibFunction(
+        "rsqrt", "rsqrt", (Argument("x", 5e-324, math.inf, negative_zero=False),), 4.0,
+        "jax only: XLA's rewrite of x / sqrt(z) (shading.normalize, setup.geometry's |Nu| where it is "
+        "not guarded, methods/phong.py's L.N / |N|, methods/bishop_weimer.py) into x * rsqrt(z); z = v.v "
+        "of any vector, so every positive finite argument",
+        (1.0, 2.0, 4.0), backends=("jax",)),
 }
 
 # -- the formats ------------------------------------------------------------------------

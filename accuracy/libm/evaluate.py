@@ -16,7 +16,8 @@ def _jitted(ufunc: str):
     import jax
     import jax.numpy as jnp
 
-    return jax.jit(getattr(jnp, ufunc))
+    # rsqrt is not in jax.numpy: lax's, the operation XLA's rewrite of x / sqrt(z) emits
+    return jax.jit(getattr(jax.lax, ufunc) if ufunc == "rsqrt" else getattr(jnp, ufunc))
 
 
 def _padded_size(n: int) -> int:
@@ -70,6 +71,8 @@ def _mp_function(ctx, function):
         def power(x, s, _):
             return ctx.mpf(0) if x == 0 else ctx.power(x, s)     # s > 0: 0^s = 0
         return power
+    if function == "rsqrt":
+        return lambda x: 1 / ctx.sqrt(x)             # x > 0: the domain has no zero
     return {"acos": ctx.acos, "cos": ctx.cos, "sin": ctx.sin, "sqrt": ctx.sqrt}[function]
 
 

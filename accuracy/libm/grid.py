@@ -82,7 +82,7 @@ def _screen(function, fmt, evaluators, chunks, lookup, checks):
     upper bound of those not refined is kept (``unrefined_upper``) and the record's maximum
     is raised to it if it is larger."""
     f = FUNCTIONS[function]
-    ref_fn = getattr(np, f.ufunc)
+    ref_fn = FLOAT64_REFERENCE.get(function) or getattr(np, f.ufunc)
     tracks = {ev: {k: _Track() for k in ("ulps_n", "ulps_s", "abs", "abs_s")} for ev in evaluators}
     nonfinite = {ev: [0, 0, []] for ev in evaluators}     # count, in the normal class, first examples
     subnormal_stash = {ev: [] for ev in evaluators}         # the subnormal class's screen bounds
@@ -252,6 +252,11 @@ def _bit_ranges(lo: float, hi: float):
     if lo <= 0:
         out.append((0x80000000 | down(max(-hi, 0.0)), 0x80000000 | up(-lo)))
     return out
+
+
+# the float64 screen of a function numpy has no ufunc for: 1 / sqrt(x) in float64 is within
+# 2^-52 relative of the exact value, far inside SCREEN_REL
+FLOAT64_REFERENCE = {"rsqrt": lambda x: 1.0 / np.sqrt(x)}
 
 
 def _bits_measure(function, fmt, evaluators, seed=0, chunk=1 << 22, window=None):

@@ -14,10 +14,11 @@ JAX_DOC = ("JAX documentation, 'Numerical accuracy' (docs/accuracy.md, jax-ml/ja
            "value; exhaustive for 16-bit types and unary float32, sampled for float32 atan2 and all "
            "float64; subnormal pairs under flush-to-zero counted as 0 ulps")
 JAX_TABLE = {
-    "bfloat16": {"acos": 1.5, "atan2": 1.0, "cos": 0.5, "sin": 0.5, "sqrt": 0.5},
-    "float16": {"acos": 1.5, "atan2": 1.0, "cos": 1.0, "sin": 1.0, "sqrt": 0.5},
-    "float32": {"acos": 1.5, "atan2": 0.5, "cos": 0.5, "sin": 0.5, "sqrt": 0.5},
-    "float64": {"acos": 1.5, "atan2": 0.5, "cos": 0.5, "sin": 0.5, "sqrt": 0.5},
+    "bfloat16": {"acos": 1.5, "atan2": 1.0, "cos": 0.5, "sin": 0.5, "sqrt": 0.5, "rsqrt": 0.5},
+    "float16": {"acos": 1.5, "atan2": 1.0, "cos": 1.0, "sin": 1.0, "sqrt": 0.5, "rsqrt": 0.5},
+    # rsqrt float32: "1.0-2.0, CPU bound depends on AMD vs Intel": the larger
+    "float32": {"acos": 1.5, "atan2": 0.5, "cos": 0.5, "sin": 0.5, "sqrt": 0.5, "rsqrt": 2.0},
+    "float64": {"acos": 1.5, "atan2": 0.5, "cos": 0.5, "sin": 0.5, "sqrt": 0.5, "rsqrt": 1.5},
 }
 GLIBC_DOC = ("glibc sysdeps/x86_64/fpu/libm-test-ulps (bminor/glibc commit "
              "0003605a54344a459ff756ae5ffe72416a9b64e3), round-to-nearest entries: the worst error "

@@ -32,6 +32,9 @@ def measure_backends(function: str, dtype, backends=BACKENDS, *, samples: int | 
         if b not in BACKENDS:
             raise ValueError(f"backend: unknown backend {b!r}; valid: {', '.join(BACKENDS)}")
     f = FUNCTIONS[function]
+    other = [b for b in backends if b not in f.backends]
+    if other:
+        raise ValueError(f"backend: {function} is called on {', '.join(f.backends)} only, not {', '.join(other)}")
     evs = _evaluators(backends)
     t0 = time.perf_counter()
     exhaustive = samples is None and fmt.name in EXHAUSTIVE and function not in SAMPLED
@@ -82,7 +85,7 @@ def measure_backends(function: str, dtype, backends=BACKENDS, *, samples: int | 
         s = _merge_layouts(mine) if len(mine) > 1 else dict(next(iter(mine.values())))
         rec = {"function": function, "dtype": fmt.name, "backend": b,
                "call": (f"numpy.{f.ufunc} on {fmt.name} arrays (contiguous and strided views)" if b == "numpy"
-                        else f"jax.jit(jax.numpy.{f.ufunc}) on {fmt.name} arrays (CPU)"),
+                        else f"jax.jit({f.jax_call}) on {fmt.name} arrays (CPU)"),
                "called_in": f.called_in,
                "domain": f.describe_domain(), "abs_domain": f"|argument| <= {f.abs_hi:g}",
                "exhaustive": bool(exhaustive), "n_inputs": int(n_inputs), "method": how,

@@ -78,7 +78,7 @@ def _window(point, arg, fmt, width):
 
 # a function's place in its sample's seed: the first five in sorted order, as they were
 # when they were measured; a function added later goes at the end (the others' samples stay)
-_SEED_ORDER = ("acos", "atan2", "cos", "sin", "sqrt", "pow")
+_SEED_ORDER = ("acos", "atan2", "cos", "sin", "sqrt", "pow", "rsqrt")   # appended: earlier seeds unchanged
 
 
 def _pow_sample(f, fmt: Format, n: int, rng, seed: int):
