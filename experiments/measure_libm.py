@@ -133,6 +133,13 @@ def same_implementations(a: dict, b: dict) -> bool:
     be told, None, is no evidence)."""
     ia = {_key(r): r.get("implementation") for r in a["records"]}
     shared = [(ia[_key(r)], r.get("implementation")) for r in b["records"] if _key(r) in ia]
+    if not shared:
+        # a function measured for the first time (rsqrt, 2026-12-25): jax's implementation
+        # names no function (jax, jaxlib, the C library, the CPU's flags), so the records of
+        # its format on jax tell whether the machine is the same
+        by_jax = {r["dtype"]: r.get("implementation") for r in a["records"] if r["backend"] == "jax"}
+        shared = [(by_jax[r["dtype"]], r.get("implementation")) for r in b["records"]
+                  if r["backend"] == "jax" and r["dtype"] in by_jax]
     return bool(shared) and all(x is not None and x == y for x, y in shared)
 
 
