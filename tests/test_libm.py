@@ -208,6 +208,16 @@ def test_measurements_merge_by_implementation():
     assert len(unknown["measurements"]) == 3
     with pytest.raises(ValueError, match="partial run"):
         ml.merge(again, meas("arm64", ["cos"], 7.0))
+    # a function measured for the first time on a machine (rsqrt, jax only): its records
+    # join that machine's measurement, told by the jax records of the same format
+    before = {**again, "measurements": [dict(m, records=[r for r in m["records"] if r["function"] != "rsqrt"])
+                                        for m in again["measurements"]]}
+    joined = ml.merge(before, meas("avx512", ["rsqrt"], 8.0, dtypes=["float32"]))
+    assert len(joined["measurements"]) == 2
+    assert ("rsqrt", "float32", "jax") in {(r["function"], r["dtype"], r["backend"])
+                                            for r in joined["measurements"][1]["records"]}
+    with pytest.raises(ValueError, match="partial run"):
+        ml.merge(before, meas("arm64", ["rsqrt"], 8.0, dtypes=["float32"]))
 
 
 @pytest.mark.parametrize("function", ["acos", "cos", "sin"])
