@@ -131,8 +131,9 @@ def test_exhaustive_where_promised(data):
         assert r["exhaustive"] == promised, (r["function"], r["dtype"], r["backend"])
         if r["dtype"] == "float32" and promised:
             # every float32 of the domain, -0 included: the patterns 0 .. bits(1.0) of each
-            # sign for [-1, 1], 0 .. bits(4.0) for [-4, 4]
-            n = {"acos": 2 * (0x3F800000 + 1), "cos": 2 * (0x40800000 + 1), "sin": 2 * (0x40800000 + 1)}[r["function"]]
+            # sign for [-1, 1], 0 .. bits(4.0) for [-4, 4]; rsqrt's (0, max finite]: 1 .. 0x7F7FFFFF
+            n = {"acos": 2 * (0x3F800000 + 1), "cos": 2 * (0x40800000 + 1), "sin": 2 * (0x40800000 + 1),
+                 "rsqrt": 0x7F7FFFFF}[r["function"]]
             assert r["n_inputs"] == n, (r["function"], r["backend"], r["n_inputs"])
 
 

@@ -50,12 +50,14 @@ ASSUMPTIONS = (
     "code computes once (a norm, c, theta, Phong's t; Phong's N(t) under numpy only) is one value "
     "in every use, recomputed or not (accuracy.analysis.affine; under jax, N(t) broke this: "
     "BallOps.shared)",
-    "a division x / y is one rounding. Not yet so under jax: XLA's algebraic simplifier rewrites "
-    "x / sqrt(z) as x * rsqrt(z), rsqrt(z) = 1 / sqrt(z) on the CPU, one rounding more (seen "
-    "2026-12-25 in the optimized HLO of the normalizations and of Phong's L.N / |N|); the jax "
-    "bound does not model it yet. Every case of the bounds sweep lies within the bound (2,364,392 "
-    "cases; the 18 Phong ones with N(t)'s fix, which only loosens it), but that is evidence and "
-    "not a proof: an open gap",
+    "a division x / y is one rounding under numpy. Under jax, XLA's algebraic simplifier rewrites "
+    "x / broadcast(y) as x * broadcast(1 / y) and x / sqrt(z), x / broadcast(sqrt(z)) as x * rsqrt(z) "
+    "(the normalizations, the tangent's Nu / s, n / k, Phong's L.N / |N|), and the CPU's rsqrt is an "
+    "estimate refined by Newton's iteration, not 1 / sqrt (float32: 1.742 ulps, over every float32; "
+    "accuracy.libm's rsqrt records). Modelled (ball.Model.quotient_slack): every division under jax "
+    "may carry a reciprocal's rounding, one by a square root rsqrt's declared error, beside its own "
+    "rounding; tests/test_analysis_xla.py checks that every division and square root of the compiled "
+    "pipelines takes one of these forms and no other",
     "subnormals kept or flushed to zero: either moves a value by less than the smallest normal, "
     "which every operation whose result may be that small adds to its radius",
     "library functions (sqrt, acos, atan2, cos, sin; pow for the specular term) within the errors measured for the "

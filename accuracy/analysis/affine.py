@@ -149,6 +149,7 @@ def symbol(b):
     from .ball import Ball
 
     out = Ball._of(b.m, b.r, b.e, b.model)
+    out.root_lo = b.root_lo
     xp = xp_of(b.r)
     zero = xp.zeros_like(b.r) if xp is not np else np.zeros(np.shape(b.r))
     if b.a is None:

@@ -171,6 +171,9 @@ def _ratio(model):
         xp = B.xp_of(num, den)
         if isinstance(num, Ball):
             return num / Ball.exact(xp.asarray(den, np.float64), model)
+        if model.quotient_slack[0] and not (np.ndim(num) == 0 and num == 1):
+            # under jax n / k[:, None] is n * (1 / k) (XLA's rewrite, ``Model.quotient_slack``)
+            return Ball.exact(xp.asarray(num, np.float64), model) / Ball.exact(xp.asarray(den, np.float64), model)
         # the centre in the centres' type (its own rounding is u_c, which _round adds)
         q = xp.asarray(num, model.centre) / xp.asarray(den, model.centre)
         return Ball.exact(q, model)._round(q, xp.zeros(q.shape), xp.zeros(q.shape), kind="div")

@@ -62,7 +62,7 @@ import numpy as np
 
 from . import affine
 from .conditions import Cond
-from .radii import UP, _acc, _radius, _report_divisor, _up, _up_own, below_tiny, binade
+from .radii import UP, XLA_LIBM_ULPS, _acc, _radius, _report_divisor, _up, _up_own, below_tiny, binade
 from .rounding import Model, model, xp_of  # noqa: F401  (the rounding model; reached as ball.model too)
 
 
@@ -71,6 +71,10 @@ class Ball:
 
     __array_priority__ = 1000      # numpy defers to Ball's reflected operators
     a = None                       # an affine part of the computed deviation (``affine``), or none
+    # a square root's ball: the lower end of its computed argument (XLA may divide by it as a
+    # product with rsqrt of that argument: ``Model.quotient_slack``), kept through indexing,
+    # reshapes, broadcasts and the shared symbol; None for any other value
+    root_lo = None
 
     def __init__(self, m, r, e, model: Model):
         self.m = xp_of(m).asarray(m, model.centre)
@@ -125,12 +129,14 @@ class Ball:
 
     def __getitem__(self, idx):
         m, r, e = self._full()
-        return _with(Ball(m[idx], r[idx], e[idx], self.model), self._part_map(lambda v: v[idx]))
+        out = _with(Ball(m[idx], r[idx], e[idx], self.model), self._part_map(lambda v: v[idx]))
+        return _root_map(out, self, lambda v: v[idx])
 
     def reshape(self, *shape):
         m, r, e = self._full()
-        return _with(Ball(m.reshape(*shape), r.reshape(*shape), e.reshape(*shape), self.model),
-                     self._part_map(lambda v: v.reshape(*shape)))
+        out = _with(Ball(m.reshape(*shape), r.reshape(*shape), e.reshape(*shape), self.model),
+                    self._part_map(lambda v: v.reshape(*shape)))
+        return _root_map(out, self, lambda v: v.reshape(*shape))
 
     def _part_map(self, fn):
         """The affine part broadcast to the ball's shape, then ``fn`` on every array."""
@@ -204,9 +210,9 @@ class Ball:
         if self.model.only is not None and not self.model.only.counts(kind):
             return _with(Ball._of(m, _up(r), _up(e), self.model), aff)
         am = xp.abs(m)
-        # XLA may compute a centre's division by a constant as a product with its reciprocal:
-        # two float64 roundings where the model has one
-        uc = (self.model.uc * (2 if kind == "div" else 1)) if rounded else 0.0
+        # XLA may compute a centre's division as a product with a rounded reciprocal, or with
+        # rsqrt (within XLA_LIBM_ULPS float64 ulps, relative 2 XLA_LIBM_ULPS u_c): then the product
+        uc = (self.model.uc * (1 + 2 * XLA_LIBM_ULPS if kind == "div" else 1)) if rounded else 0.0
         amu = am * uc
         own = amu
         rs = r if slack is None else r + slack
@@ -261,7 +267,7 @@ class Ball:
 
     __rmul__ = __mul__
 
-    def __truediv__(self, other):
+    def __truediv__(self, other, unit_numerator=False):
         o = self._lift(other)
         xp = xp_of(self.m, o.m, o.r, o.e)
         ay = xp.abs(o.m)
@@ -286,9 +292,34 @@ class Ball:
                 extra = xp.where(ok, d.radius() * o.r / safe + self.model.uc * xp.abs(m) * ay / xp.where(ok, gap, 1.0),
                                  np.inf)
                 aff = affine.combine([(inv, d)], extra=extra)
+        rho = self._quotient_slack(other, o, unit_numerator)
+        if rho is not None:
+            # XLA's rewrite (``Model.quotient_slack``): x * R with R = (1 / y)(1 + d),
+            # |d| <= rho, before the product's own rounding (``_round``)
+            extra = rho * (xp.abs(m).astype(np.float64) + r)
+            r = r + extra
+            if aff is not None:
+                aff = affine.Aff(aff.g, aff.rr + extra)
         return self._round(m, r, e, kind="div", aff=aff)
 
+    def _quotient_slack(self, other, o, unit_numerator):
+        """The relative slack of this division under the model's backend (an array where the
+        divisor is a square root's ball), or None (none: numpy, a power-of-two constant
+        divisor, 1 / y for a y that is not a root; attribution without the divisions)."""
+        rho, rho_root = self.model.quotient_slack
+        if not rho or (self.model.only is not None and not self.model.only.counts("div")):
+            return None
+        if not isinstance(other, Ball) and _is_pow2(o.m):
+            return None                       # x / 2^j: x * 2^-j, exact either way
+        if o.root_lo is None:
+            return None if unit_numerator else rho
+        xp = xp_of(o.root_lo)
+        # rsqrt's declared error holds for a normal argument (XLA flushes a subnormal: inf)
+        return xp.where(o.root_lo >= self.model.tiny, rho_root, np.inf)
+
     def __rtruediv__(self, other):
+        if not isinstance(other, Ball) and np.ndim(other) == 0 and other == 1:
+            return self._lift(other).__truediv__(self, unit_numerator=True)
         return self._lift(other) / self
 
     def __pow__(self, exponent):
@@ -360,6 +391,15 @@ def _with(ball, aff):
     if aff is not None:
         ball.a = aff
     return ball
+
+
+def _root_map(out, ball, fn):
+    """``out`` (made from ``ball`` by indexing, a reshape or a broadcast) with ball's
+    ``root_lo`` mapped by ``fn`` the same way."""
+    if ball.root_lo is not None:
+        xp = xp_of(ball.root_lo)
+        out.root_lo = fn(xp.broadcast_to(ball.root_lo, ball.shape))
+    return out
 
 
 def _interval_of(x):

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from . import affine
-from .ball import Ball, Cond, _with
+from .ball import Ball, Cond, _root_map, _with
 from .radii import UP, _report_divisor, _sub, _up
 from .conditions import _cond
 from .rounding import xp_of
@@ -267,7 +267,8 @@ def broadcast_to(b: Ball, shape):
     xp = xp_of(b.m, b.r, b.e)
     m, r, e = b._full()
     out = Ball(xp.broadcast_to(m, shape), xp.broadcast_to(r, shape), xp.broadcast_to(e, shape), b.model)
-    return _with(out, b._part_map(lambda v: xp.broadcast_to(v, shape)))
+    return _root_map(_with(out, b._part_map(lambda v: xp.broadcast_to(v, shape))), b,
+                     lambda v: xp.broadcast_to(v, shape))
 
 
 def ones_like(b: Ball):

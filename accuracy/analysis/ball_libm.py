@@ -107,7 +107,10 @@ def sqrt(x: Ball) -> Ball:
             slope = xp.where(x.m > 0, 0.5 / xp.where(x.m > 0, m, 1.0), np.inf).astype(np.float64)
             curv = xp.where(lo > 0, 0.25 / (xp.where(lo > 0, lo, 1.0) ** 1.5), np.inf)
         aff = _taylor(x, slope, curv * (1 + 2.0 ** -40))
-    return _libm_round(x, m, r, e, "sqrt", aff)
+    out = _libm_round(x, m, r, e, "sqrt", aff)
+    lo = (x.m - x.r).astype(np.float64) if xp is np else x.m - x.r
+    out.root_lo = lo * (1 - 2.0 ** -50)          # rounded down (one subtraction)
+    return out
 
 
 POW_EXPONENTS = (2.0 ** -4, 2.0 ** 12)     # the exponents libm's pow was measured for (accuracy.libm)

@@ -20,7 +20,9 @@ the side of the bound:
   sqrt's lower end point only widens the ball), its fused multiply-adds (one
   rounding fewer), and its rewrites of float64 expressions: a division by a constant as a
   product with the reciprocal (two roundings where the model has one), (a / b) / c as
-  a / (b c) (as many). A centre's division is taken with twice float64's unit roundoff,
+  a / (b c) (as many), a / sqrt(b) as a * rsqrt(b) (XLA's float64 rsqrt within
+  LIBM_ULPS of 1 / sqrt, then the product). A centre's division is taken with
+  1 + 2 LIBM_ULPS times float64's unit roundoff,
   and the margin for a library function's centre and end points is 16 float64 units
   (``ball_libm._libm_round``: at least 8 ulps for two evaluations, against 4 for
   glibc's in numpy). The radii's expressions are rounded up by ``radii.UP``, far above
@@ -79,7 +81,7 @@ from . import recur as _recur
 from .arith import BallOps, backend as ball_backend
 
 FLUSH = 2.0 ** -800
-LIBM_ULPS = 4.0          # what the centres' margin assumes of XLA's float64 functions (module docstring)
+LIBM_ULPS = _radii.XLA_LIBM_ULPS     # what the centres' margin assumes of XLA's float64 functions (module docstring)
 
 
 
@@ -97,12 +99,13 @@ def _sample_arguments():
                            2.0 ** -rng.uniform(1, 60, 256)])
     pos = np.concatenate([rng.uniform(0, 4, 512), 2.0 ** rng.uniform(-1000, 1000, 512)])
     y, x = rng.normal(size=(2, 1024)) * 2.0 ** rng.uniform(-30, 30, (2, 1024))
-    return {"acos": (unit,), "cos": (trig,), "sin": (trig,), "sqrt": (pos,), "atan2": (y, x)}
+    return {"acos": (unit,), "cos": (trig,), "sin": (trig,), "sqrt": (pos,), "atan2": (y, x),
+            "rsqrt": (pos[pos > 0],)}
 
 
 @functools.lru_cache(maxsize=1)
 def xla_libm_errors() -> dict:
-    """XLA's float64 acos, atan2, cos, sin and sqrt on this CPU: the largest error in float64
+    """XLA's float64 acos, atan2, cos, sin, sqrt and rsqrt on this CPU: the largest error in float64
     ulps of the exact value over ``_sample_arguments``, by ``accuracy.libm``'s own evaluation
     (jax.jit, as the pipeline calls it) and exact values (mpmath, a private context).
     Measured once a process, the first time the compiled analysis runs: the centres'

@@ -20,6 +20,9 @@ from .rounding import xp_of
 U64 = 2.0 ** -53
 TINY64 = 2.0 ** -1022          # float64's smallest normal
 UP = 1.0 + 2.0 ** -48          # rounds a float64 radius expression up, with room to spare
+# what the compiled analysis assumes of XLA's float64 library functions, rsqrt among them
+# (``accuracy.analysis.compiled``: checked at run time), in float64 ulps of the exact value
+XLA_LIBM_ULPS = 4.0
 
 
 def _up(x):

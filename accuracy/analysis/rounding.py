@@ -73,6 +73,29 @@ class Model:
         return (libm.declared_ulps(function, self.dtype, self.backend),
                 libm.declared_abs_floor(function, self.dtype, self.backend))
 
+    @functools.cached_property
+    def quotient_slack(self) -> tuple:
+        """(rho, rho_root): the relative error a division x / y may carry beyond its own one
+        rounding, for a divisor of any kind and for one that is a square root.
+
+        numpy: (0, 0), a division is one rounding. jax: XLA's algebraic simplifier rewrites
+        x / broadcast(y) as x * broadcast(1 / y) (a reciprocal rounded, then the product:
+        rho = u_eff) and x / sqrt(z), x / broadcast(sqrt(z)) as x * rsqrt(z), where the
+        CPU's rsqrt is an estimate refined by Newton's iteration, within D_rsqrt ulps of
+        1 / sqrt(z) (``accuracy.libm``: rho_root = max(u_eff, 2 u D_rsqrt) relative; the
+        divisor's ball holds sqrt(z) unrounded, so the quotient by it, times (1 + rho_root),
+        holds x * rsqrt(z) before the product's rounding). Which divisors XLA sees as
+        broadcast depends on the program after its own rewrites (a product of two broadcasts
+        becomes a broadcast product), so every division under jax takes rho, sound for the
+        ones XLA leaves alone (tests/test_analysis_xla.py lists the rewrites each compiled
+        pipeline has)."""
+        if self.backend != "jax":
+            return 0.0, 0.0
+        from .. import dtypes, libm
+
+        u_fmt = dtypes.resolve(self.dtype).unit_roundoff
+        return self.u, max(self.u, 2 * u_fmt * libm.declared_ulps("rsqrt", self.dtype, "jax"))
+
     def libm_result_floor(self, function: str) -> float:
         """The absolute floor where the arguments are normal and only the result may be
         subnormal (``libm.declared_abs_floor_result``)."""

@@ -105,6 +105,17 @@ class Consts:
     dtype: str
     backend: str
     fail: float | None = None
+    # a division's slack beyond its one rounding (``analysis.rounding.Model.quotient_slack``):
+    # under jax XLA computes x / y as x * (1 / y) (q = u) and x / sqrt(z) as x * rsqrt(z)
+    # (q_root = max(u, 2 u D_rsqrt)); 0 under numpy
+    q: float = 0.0
+    q_root: float = 0.0
+
+    def quotient(self, root=False):
+        """A division's relative error: its rounding and, under jax, the slack of XLA's
+        rewrite, (1 + u)(1 + q) - 1."""
+        q = self.q_root if root else self.q
+        return self.u + q * (1 + self.u)
 
     def gamma(self, j):
         return j * self.u / (1 - j * self.u)
@@ -127,8 +138,9 @@ def consts(dtype: str, backend: str, probability: float | None = None) -> Consts
     m = ball.model(resolve(dtype), backend)
     fns = ("sqrt", "acos", "atan2", "cos", "sin")
     lib = {f: m.libm(f) for f in fns}
+    q, q_root = m.quotient_slack
     return Consts(m.u, m.tiny, {f: lib[f][0] for f in fns}, {f: lib[f][1] for f in fns}, dtype, backend,
-                  None if probability is None else 1 - probability)
+                  None if probability is None else 1 - probability, q, q_root)
 
 
 # -- the inputs and the setup -------------------------------------------------------
@@ -137,7 +149,8 @@ def input_terms(c: Consts) -> dict:
     """nu (a normalized component, relative), delta_dot (a dot product of two), M_w (|w^|)."""
     u, tau = c.u, c.tau
     g3 = c.gamma(3) + 12 * tau
-    nu = (1 + u) / (math.sqrt(1 - g3) * (1 - 2 * u * c.D["sqrt"])) - 1
+    # v / |v|: a division by a square root (under jax, v * rsqrt(v.v))
+    nu = (1 + c.quotient(root=True)) / (math.sqrt(1 - g3) * (1 - 2 * u * c.D["sqrt"])) - 1
     delta_dot = c.gamma(3) * (1 + nu) ** 2 + nu * (2 + nu) + 12 * tau
     m_w = (1 + c.gamma(3)) * (1 + nu) ** 2 + 10 * tau
     return dict(nu=nu, nu_vec=nu + SQRT3 * tau, delta_dot=delta_dot, m_w=m_w)
@@ -178,7 +191,8 @@ def setup_terms(c: Consts, theta, setup: str = "acos") -> dict:
     rho_lo = np.maximum(sin_t - eps_u, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         base = 1 - c.gamma(3) - np.where(rho_lo > 0, 3 * tau / rho_lo ** 2, np.inf)
-        nu_t = np.where(base > 0, (1 + u) / (np.sqrt(np.maximum(base, 1e-300)) * (1 - 2 * u * c.D["sqrt"])) - 1
+        # Nu / where(s > 0, s, 1): a division by a select, not a root (under jax, Nu * (1 / s))
+        nu_t = np.where(base > 0, (1 + c.quotient()) / (np.sqrt(np.maximum(base, 1e-300)) * (1 - 2 * u * c.D["sqrt"])) - 1
                         + SQRT3 * tau, np.inf)
         dw = np.where(sin_t > 0, 2 * eps_u / (sin_t + rho_lo), np.inf)     # Dunkl-Williams
     # |Nt^| <= 1 + nu_t, and always <= sqrt(3) (1 + 4u): its components are clamped to 1 + 4u
@@ -194,8 +208,8 @@ def factor_terms(c: Consts, s: dict, k) -> dict:
     """Z^ = cos phi^ + i sin phi^ against exp(i theta / k): eps_z (library), zeta (angle)."""
     u, tau = c.u, c.tau
     k = np.asarray(k, np.float64)
-    phi_hi = s["theta_hi"] * (1 + u) / k + tau
-    zeta = (s["d_theta"] + u * s["theta_hi"]) / k + tau
+    phi_hi = s["theta_hi"] * (1 + c.quotient()) / k + tau           # phi = theta / k, rounded
+    zeta = (s["d_theta"] + c.quotient() * s["theta_hi"]) / k + tau
     eps_z = 2 * u * c.D["cos"] + c.F["cos"] + 2 * u * c.D["sin"] * np.minimum(phi_hi, 1.0) + c.F["sin"]
     return dict(phi_hi=phi_hi, zeta=zeta, eps_z=eps_z)
 

@@ -52,13 +52,14 @@ def scale(c, s: float, x: Mag) -> Mag:
     return Mag(v, e + (c.tau if pow2 else c.u * (v + e) + c.tau))
 
 
-def div(c, x: Mag, y: Mag, lo) -> Mag:
-    """x / y, lo a lower bound of |y|'s exact value; infinite where lo <= y's error."""
+def div(c, x: Mag, y: Mag, lo, root=False) -> Mag:
+    """x / y, lo a lower bound of |y|'s exact value; infinite where lo <= y's error.
+    ``root``: y is a square root (under jax the division is a product with rsqrt)."""
     lo = np.asarray(lo, np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
         gap = np.where(lo > y.e, lo - y.e, np.nan)
         v = np.where(lo > 0, x.v / lo, np.inf)
-        e = (x.e + x.v * y.e / np.where(lo > 0, lo, np.nan)) / gap + c.u * (x.v + x.e) / gap + c.tau
+        e = (x.e + x.v * y.e / np.where(lo > 0, lo, np.nan)) / gap + c.quotient(root) * (x.v + x.e) / gap + c.tau
     return Mag(v, np.where(np.isnan(e), np.inf, e))
 
 

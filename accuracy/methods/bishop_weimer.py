@@ -144,10 +144,10 @@ def _bound_terms(t0):
         rs = M.sqrt(c, hv, lo)
         rlo = np.sqrt(lo)
         q = M.div(c, hp, hv, lo)
-        f0 = M.div(c, g, rs, rlo)
-        f1 = M.div(c, M.add(c, b, M.scale(c, 0.5, M.mul(c, g, q))), rs, rlo)
+        f0 = M.div(c, g, rs, rlo, root=True)
+        f1 = M.div(c, M.add(c, b, M.scale(c, 0.5, M.mul(c, g, q))), rs, rlo, root=True)
         f2 = M.div(c, M.add(c, M.add(c, M.scale(c, 0.75, M.mul(c, g, M.mul(c, q, q))), M.mul(c, b, q)),
-                              M.mul(c, g, M.div(c, a2, hv, lo))), rs, rlo)
+                              M.mul(c, g, M.div(c, a2, hv, lo))), rs, rlo, root=True)
         if t0 == 0:
             i0, p1 = f0, f1
         else:

@@ -71,7 +71,8 @@ def bound_terms(c, theta, k, n, setup):
                    2 E_num + E_num^2 + u (1 + E_num)^2 for its raise to (L.N)^2; the quotient
                    moves by at most E_sq / (sqrt(lo) (sqrt(lo) + rho)), lo = rho^2 - E_sq,
                    since |L.N*| / |N*| <= 1
-        final      the square root and the division: (1 + u) / (1 - 2 u D_sqrt) - 1 of a
+        final      the square root and the division: (1 + q) / (1 - 2 u D_sqrt) - 1 of a
+                   (q = u; under jax the product with rsqrt, ``Consts.quotient``)
                    value within 1 + (the above), plus 2 tau
     Infinite where lo <= 0 (theta near pi, as Phong's). Growth: the per-step additions,
     n u each sum: k u at worst, a random walk sqrt(k) u typically.
@@ -105,6 +106,6 @@ def bound_terms(c, theta, k, n, setup):
         s_lo = np.sqrt(np.where(ok, lo, 1.0))
         numerator = np.where(ok, e_num / s_lo, np.inf)
         norm = np.where(ok, e_sq / (s_lo * (s_lo + rho)), np.inf)
-    r_rnd = (1 + u) / (1 - 2 * u * c.D["sqrt"]) - 1
+    r_rnd = (1 + c.quotient(root=True)) / (1 - 2 * u * c.D["sqrt"]) - 1      # under jax, L.N * rsqrt(|N|^2)
     final = r_rnd * (1 + numerator + norm) + 2 * tau
     return dict(numerator=numerator, norm=norm, final=final)

@@ -32,19 +32,20 @@ def bound_terms(c, theta, k, n, setup):
         N^ errs from N*(t) by eps_N = e_t (1 + nu) + nu + gamma_2 (1 + e_t)(1 + nu) + 3 sqrt(3) tau
         normalizing: 2 eps_N / (rho + max(rho - eps_N, 0))      (Dunkl-Williams)
         the light L^: nu;  the dot product, sqrt and division: (1 + nu) r + gamma_3 (1 + nu) (1 + r)
-    with e_t = 2u + 2 tau + u (u + tau) (t and 1 - t rounded) and r the relative error of
-    the computed |N^| and the division. Infinite where |N| may vanish (theta near pi).
+    with e_t = q_t + u + 2 tau + u (q_t + tau) (t = n / k and 1 - t rounded; q_t = u, under
+    jax u + u (1 + u) for XLA's n * (1 / k): ``Consts.quotient``) and r the relative error of
+    the computed |N^| and the division (under jax a product with rsqrt). Infinite where |N| may vanish (theta near pi).
     """
     it = input_terms(c)
     u, tau, nv = c.u, c.tau, it["nu_vec"]
     theta = np.asarray(theta, np.float64)
-    e_t = 2 * u + 2 * tau + u * (u + tau)
+    e_t = c.quotient() + u + 2 * tau + u * (c.quotient() + tau)        # t = n / k, then 1 - t
     eps_n = e_t * (1 + nv) + nv + c.gamma(2) * (1 + e_t) * (1 + nv) + 3 * SQRT3 * tau
     rho = np.cos(theta / 2)
     rho_lo = np.maximum(rho - eps_n, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         base = 1 - c.gamma(3) - np.where(rho_lo > 0, 3 * tau / rho_lo ** 2, np.inf)
-        r = np.where(base > 0, (1 + u) / (np.sqrt(np.maximum(base, 1e-300)) * (1 - 2 * u * c.D["sqrt"])) - 1,
+        r = np.where(base > 0, (1 + c.quotient(root=True)) / (np.sqrt(np.maximum(base, 1e-300)) * (1 - 2 * u * c.D["sqrt"])) - 1,
                      np.inf) + np.where(rho_lo > 0, tau / rho_lo, np.inf)
         lip = np.minimum(2 * eps_n / (rho + rho_lo), 2.0)
         comp = (1 + nv) * r + (c.gamma(3) * (1 + nv) + 5 * tau / rho_lo) * (1 + r) + tau
