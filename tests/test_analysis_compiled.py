@@ -176,7 +176,7 @@ def test_xla_float64_functions_are_checked_on_this_cpu():
     # the centres' margin assumes XLA's float64 functions within LIBM_ULPS; measured here
     # against mpmath (jax's records elsewhere: acos 1.384, the others 0.561 or less)
     errs = compiled.xla_libm_errors()
-    assert set(errs) == {"acos", "atan2", "cos", "sin", "sqrt"}
+    assert set(errs) == {"acos", "atan2", "cos", "sin", "sqrt", "rsqrt"}
     assert all(0 < v <= compiled.LIBM_ULPS for v in errs.values()), errs
     assert errs["sqrt"] <= 0.5 + 1e-9           # IEEE: correctly rounded
 
