@@ -135,8 +135,7 @@ def views(na, nb, light, *, seed: int, highlights: int | None = None, spread: fl
     rng = np.random.default_rng(seed)
     v = _unit(rng.normal(size=na.shape))
     w = rng.normal(size=na.shape)
-    cand = np.stack([na, nb, _unit(na + nb + 1e-300)], axis=1)           # (n, 3 candidates, 3)
-    cand = _unit(cand)
+    cand = _unit(np.stack([na, nb, na + nb + 1e-300], axis=1))           # (n, 3 candidates, 3), unit
     facing = np.einsum("nij,nj->ni", cand, light)
     best = np.argmax(facing, axis=1)
     star = cand[np.arange(n), best]
