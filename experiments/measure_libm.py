@@ -1,9 +1,9 @@
 """Measure the library functions the setups and kernels call: accuracy/data/libm_errors.json.
 
-For acos, atan2, cos, sin and sqrt, in float16, bfloat16, float32 and float64, on the
-numpy and jax backends, ``accuracy.libm.measure`` finds the worst error against mpmath
+For acos, atan2, cos, sin, sqrt and pow, in float16, bfloat16, float32 and float64, on the
+numpy and jax backends (rsqrt, XLA's rewrite of x / sqrt(z), on jax only), ``accuracy.libm.measure`` finds the worst error against mpmath
 (every input of float16 and bfloat16, every pair in atan2's domain; every float32 for
-acos, cos and sin, by a float64 screen; 2^20 seeded arguments for float32 atan2 and sqrt,
+acos, cos, sin and rsqrt, by a float64 screen; 2^20 seeded arguments for float32 atan2 and sqrt,
 2^18 in float64), and ``accuracy.libm.declare`` adds the documented
 worst cases and the bound an analysis should use (``declared_ulps``,
 ``declared_abs_floor``). One record per (function, dtype, backend), with the machine and

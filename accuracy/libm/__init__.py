@@ -6,7 +6,10 @@ its exponent spanning 2^-4..2^12: ``SAMPLED``):
 ``acos`` (the acos setup), ``atan2`` (the atan2 setup), ``sqrt`` (the geometry's |Nu|
 and |Na x Nb|, the halving and maclaurin-half setups, Phong's and the pipeline's
 normalizations), ``cos`` and ``sin`` (cos(phi), sin(phi), sin(phi/2) of every
-trigonometric setup; direct slerp's per-pixel cos(t theta), sin(t theta)). ``asin`` is in
+trigonometric setup; direct slerp's per-pixel cos(t theta), sin(t theta)). Under jax a
+seventh runs that no line calls: ``rsqrt``, XLA's rewrite of x / sqrt(z) as x * rsqrt(z)
+(every normalization, Phong's L.N / |N|), an estimate refined by Newton's iteration on the
+CPU, measured for jax only (``LibFunction.backends``). ``asin`` is in
 ``accuracy.ops`` but no setup calls it on arrays (the trig-free setups use series). A
 rounding-error analysis needs, for each (function, format, backend), a number D such that
 
@@ -37,7 +40,7 @@ How it is measured (``measure``):
   upper bound reaches the largest lower bound is then evaluated exactly with mpmath, and
   the assumption itself is checked with mpmath on those pairs and on 4096 random ones
   (``ScreenViolation`` otherwise). The worst pair is therefore found and its error exact;
-- float32 acos, cos and sin (``EXHAUSTIVE_FLOAT32``): every float32 of the domain, by
+- float32 acos, cos, sin and rsqrt (``EXHAUSTIVE_FLOAT32``): every float32 of the domain, by
   bit pattern (2^31 arguments for acos, a little more for cos and sin), by the same screen
   (``grid._bits_measure``): minutes a function. Where ties outnumber what is refined (cos
   of the subnormals: all 1, each within 2^-16 ulp of it) the largest upper bound of the
@@ -71,7 +74,7 @@ worst). Arguments with a non-finite result are counted and named (``not_covered`
 The package: ``_declared`` (the functions and the declared errors an analysis reads),
 ``literature`` (the documented worst cases, each with its source), ``sampling``, ``evaluate`` (as the pipeline calls them; exactly, in
 mpmath), ``errors`` (ulps, classes, summaries), ``grid`` (the exhaustive screens: atan2 over every
-16-bit pair, acos, cos and sin over every float32),
+16-bit pair, acos, cos, sin and rsqrt over every float32),
 ``measure`` (the whole measurement). The numbers are in ``accuracy/data/libm_errors.json``, written by
 ``experiments/measure_libm.py``: one measurement a machine, each with the machine and
 versions it was made on. A measurement's tight bounds hold for the implementations it was
