@@ -297,6 +297,10 @@ class Ball:
             # XLA's rewrite (``Model.quotient_slack``): x * R with R = (1 / y)(1 + d),
             # |d| <= rho, before the product's own rounding (``_round``)
             extra = rho * (xp.abs(m).astype(np.float64) + r)
+            # and the reciprocal's underflow, where 1 / y may be below the smallest normal:
+            # x (1 / y + h), |h| <= tiny
+            tiny = self.model.tiny
+            extra = extra + xp.where((ay + o.r) * tiny > 0.5, (xp.abs(self.m).astype(np.float64) + self.r) * tiny, 0.0)
             r = r + extra
             if aff is not None:
                 aff = affine.Aff(aff.g, aff.rr + extra)

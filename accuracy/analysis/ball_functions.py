@@ -118,12 +118,14 @@ def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
     and the code's roundings: d^ = fl(dot3(v^, v^)) = |v^|^2 (1 + e) + h, |e| <= gamma_3,
     |h| <= 6 tiny (five operations, each within the smallest normal of an underflow:
     Higham eq. 3.5, a fused multiply-add only drops roundings); s^ = sqrt(d^)(1 + e_s) + F,
-    |e_s| <= 2u D_sqrt; q^_i = (v^_i / s^)(1 + e_d) + h_d, |e_d| <= u, |h_d| <= tiny. So
+    |e_s| <= 2u D_sqrt; q^_i = (v^_i / s^)(1 + e_d) + h_d, |e_d| <= u_d, |h_d| <= tiny, with u_d = u
+    under numpy and u + rho (1 + u) under jax, whose XLA takes the quotient as v * (1 / s)
+    (``rounding.Model.quotient_slack``). So
     s^ / |v^| lies in [q_lo, q_hi], q_lo = sqrt(1 - gamma_3 - 6 tiny / rho_lo^2)(1 - 2u D_sqrt)
     - F / rho_lo, q_hi likewise, and
 
         |q^_i - m_i / rho| <= d + (|m_i| / rho + d) t + tiny,
-        t = max((1 + u) / q_lo - 1, 1 - (1 - u) / q_hi).
+        t = max((1 + u_d) / q_lo - 1, 1 - (1 - u_d) / q_hi).
 
     The exact value v*/|v*| (no roundings) is within 2 E / (rho + max(rho - E, 0)) of m / rho,
     E = |(e_1, e_2, e_3)|, wherever rho > E (then v* != 0). Each componentwise radius of q is
@@ -143,8 +145,10 @@ def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
         rho = rho_c * (1 - 2.0 ** -48)                         # a lower bound of |m|
         big_r = xp.sqrt((vr * vr).sum(-1)) * UP
         big_e = xp.sqrt((ve * ve).sum(-1)) * UP
-        mh = vm / xp.where(rho_c > 0, rho_c, 1.0)[..., None]   # m / |m|, within 4 u64 of it
-        off = (xp.abs(q.m - mh) + 4 * model.uc * xp.abs(mh)).astype(xp.float64) * UP + _sub(model)
+        # m / |m|, within 4 u_c of it (6 compiled: XLA divides by a reciprocal's product)
+        mh = vm / xp.where(rho_c > 0, rho_c, 1.0)[..., None]
+        off = (xp.abs(q.m - mh) + (6 if model.compiled else 4) * model.uc * xp.abs(mh)).astype(xp.float64) * UP \
+            + _sub(model)
 
         def dw(big):
             lo = xp.maximum(rho - big, 0.0)
@@ -157,7 +161,8 @@ def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
         f_rel = xp.where(lo_r > 0, floor / lo_r, xp.inf)
         q_lo = xp.sqrt(xp.maximum(1 - gamma3 - t_rel, 0.0)) * (1 - sq) - f_rel
         q_hi = xp.sqrt(1 + gamma3 + t_rel) * (1 + sq) + f_rel
-        t = xp.where(q_lo > 0, xp.maximum((1 + u) / q_lo - 1, 1 - (1 - u) / q_hi), xp.inf)
+        u_d = u + model.quotient_slack[0] * (1 + u)
+        t = xp.where(q_lo > 0, xp.maximum((1 + u_d) / q_lo - 1, 1 - (1 - u_d) / q_hi), xp.inf)
         r_dw = _up(d_r[..., None] + (xp.abs(mh) + d_r[..., None]) * t[..., None] + tiny + off)
         d_e, _ = dw(big_e)
         e_dw = _up(d_e[..., None] + off)

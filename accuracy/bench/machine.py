@@ -53,6 +53,15 @@ def cpu_model() -> str:
     return got[1] if got else (platform.processor() or platform.machine())
 
 
+def cpu_identity() -> str:
+    """Vendor, family, model and stepping (/proc/cpuinfo), which tell the microarchitecture
+    where the model name does not (a virtual machine's may read just "AMD EPYC"); else the
+    model name."""
+    info = cpuinfo()
+    parts = [info[k][1] for k in ("vendor_id", "cpu family", "model", "stepping") if k in info]
+    return " ".join(parts) if parts else cpu_model()
+
+
 def cpu_flags() -> list:
     """Every CPU feature flag (``flags`` of /proc/cpuinfo), in its order; [] where unknown."""
     got = cpuinfo().get("flags")

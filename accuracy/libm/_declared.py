@@ -188,7 +188,11 @@ def _implementation(function: str, dtype: str, backend: str) -> tuple | None:
         import jaxlib
 
         env = " ".join(f"{k}={os.environ.get(k, '')}" for k in ("XLA_FLAGS", "JAX_PLATFORMS"))
-        return (("jax", jax.__version__), ("jaxlib", jaxlib.__version__), *common, ("env", env))
+        # XLA's rsqrt starts from the CPU's reciprocal square root estimate (rsqrtss), which
+        # the x86 vendors implement differently (the JAX table: 1.0-2.0 ulps, AMD vs Intel):
+        # its measurement holds for the CPU model it was made on
+        cpu = (("cpu", probe.cpu_identity()),) if function == "rsqrt" else ()
+        return (("jax", jax.__version__), ("jaxlib", jaxlib.__version__), *common, *cpu, ("env", env))
     # float16 is evaluated by its own loop ('e'); bfloat16 by ml_dtypes through float32 ('f')
     sig = {"float16": "e", "bfloat16": "f", "float32": "f", "float64": "d"}[dtype]
     ufunc = FUNCTIONS[function].ufunc
@@ -374,7 +378,8 @@ def measured_here(function: str, dtype, backend: str) -> bool:
 def in_force(dtype, backend: str) -> str:
     """Which declarations an analysis in ``dtype`` on ``backend`` uses here, in words: for a
     results table's rows (a bound on a machine whose loops nobody measured is looser)."""
-    fns = [f for f in FUNCTIONS if f in ("sqrt", "acos", "atan2", "cos", "sin")]
+    fns = [f for f in FUNCTIONS if f in ("sqrt", "acos", "atan2", "cos", "sin")
+           or (f == "rsqrt" and backend in FUNCTIONS[f].backends)]
     other = [f for f in fns if not measured_here(f, dtype, backend)]
     if not other:
         return "measured"

@@ -77,13 +77,14 @@ def sample_terms(c, theta):
     theta = np.asarray(theta, np.float64)
     rho2 = 2 * np.cos(theta / 2)                                   # |Na* + Nb*|
     one = M.Mag(1.0 + 0 * theta, dd)
-    end = M.div(c, one, M.sqrt(c, one, 1.0), 1.0)
+    # (under jax XLA may take these quotients as products with rsqrt: ``root``)
+    end = M.div(c, one, M.sqrt(c, one, 1.0), 1.0, root=True)
     # Na^ + Nb^: each component within nu of the exact one, rounded: |s^ - s*| <= es (2-norm)
     es = 2 * nu + u * (rho2 + 2 * nu)
     ss = M.Mag(rho2 ** 2, es * (2 * rho2 + es) + c.gamma(3) * (rho2 + es) ** 2 + 12 * tau)
     num = M.add(c, one, one)
     num.v = np.minimum(num.v, rho2)                                # |L.(Na + Nb)| <= |Na + Nb|
-    mid = M.div(c, num, M.sqrt(c, ss, rho2 ** 2), rho2)
+    mid = M.div(c, num, M.sqrt(c, ss, rho2 ** 2), rho2, root=True)
     mid.v = np.minimum(mid.v, 1.0)
     end.v = np.minimum(end.v, 1.0)
     return end, mid
