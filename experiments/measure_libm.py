@@ -137,13 +137,13 @@ def same_implementations(a: dict, b: dict) -> bool:
         # a function measured for the first time (rsqrt, 2026-12-25): jax's implementation
         # names no function (jax, jaxlib, the C library, the CPU's flags), so the records of
         # its format on jax tell whether the machine is the same
-        # (rsqrt's names the CPU model besides: the others' keys are what must agree)
         by_jax = {r["dtype"]: r.get("implementation") for r in a["records"] if r["backend"] == "jax"}
         shared = [(by_jax[r["dtype"]], r.get("implementation")) for r in b["records"]
                   if r["backend"] == "jax" and r["dtype"] in by_jax]
-        return bool(shared) and all(x is not None and y is not None and all(y.get(k) == v for k, v in x.items())
-                                    for x, y in shared)
-    return bool(shared) and all(x is not None and x == y for x, y in shared)
+    # the new record may name more than the old one (rsqrt's names the CPU model since
+    # 2026-12-25): what the old one names must agree
+    return bool(shared) and all(x is not None and y is not None and all(y.get(k) == v for k, v in x.items())
+                                for x, y in shared)
 
 
 def _complete(meas: dict) -> bool:

@@ -14,7 +14,10 @@ may carry a reciprocal's rounding, and one by a square root rsqrt's declared err
 1. the tripwire: every instruction of the optimized programs that comes from a division
    or a square root is one of the forms the model covers (a divide, a product with a
    reciprocal or an rsqrt, the broadcasts and reshapes between them), for every method in
-   float32 and bfloat16 and for both channels; a new rewrite fails it;
+   float32 and both channels, six methods (those with divisions of their own and a
+   recurrence) in bfloat16, float16 and float64, and every point-light method; a new
+   rewrite fails it. (It cannot tell at which divisor an rsqrt sits: the review of
+   2026-12-25 compiled each and found every one at a divisor the model takes for a root.);
 2. the values: jax's normalized vectors and its n / k lie within the jax model's bound
    and outside the per-operation model's (which the model had before 2026-12-25): the
    rewrite is real and the model holds it.
@@ -65,21 +68,51 @@ def _sources(text):
     return out
 
 
-@pytest.mark.parametrize("dtype", ["float32", "bfloat16"])
+# every method in float32; in the other formats the methods with divisions of their own (by
+# a root among them) and a recurrence
+FEW = ("phong", "slerp", "demoivre", "duff", "bishop-weimer", "quadratic")
+
+
+def _point_light_program(light_method, dtype):
+    from accuracy import backends
+    from accuracy import point_light as pl
+    from accuracy.point_light.pipeline import _configure, _jitted
+
+    rng = np.random.default_rng(4)
+    na, nb = rng.normal(size=(2, 4, 3))
+    light = pl.PointLight([0.3, 2.0, 1.5], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0])
+    cfg, _, fmt, _, args = _configure("slerp", na, nb, light, 8, light_method, dtype, "jax", "acos", True)
+    with backends.precision_scope(fmt):
+        return _jitted(cfg).lower(*args).compile().as_text()
+
+
+@pytest.mark.parametrize("dtype", ["float32", "bfloat16", "float16", "float64"])
 def test_every_rewrite_of_a_division_is_one_the_model_covers(dtype):
     seen = {"div": set(), "sqrt": set()}
-    for method in methods.METHODS:
-        for specular in (False, True):
-            src = _sources(_program(method, dtype, specular))
-            for prim, covered in COVERED.items():
-                got = src.get(prim, set())
-                assert got <= covered, (method, dtype, specular, prim, got - covered)
-                seen[prim] |= got
+    programs = [(m, sp) for m in (methods.METHODS if dtype == "float32" else FEW) for sp in (False, True)]
+    for method, specular in programs:
+        src = _sources(_program(method, dtype, specular))
+        for prim, covered in COVERED.items():
+            got = src.get(prim, set())
+            assert got <= covered, (method, dtype, specular, prim, got - covered)
+            seen[prim] |= got
     # the rewrites are there (else the model's slack is there for nothing, and this test
     # would no longer see them): products for divisions in both formats, rsqrt in float32
     assert "multiply" in seen["div"] and "divide" in seen["div"]
-    if dtype == "float32":
+    if dtype in ("float32", "float64"):
         assert "rsqrt" in seen["sqrt"]
+
+
+def test_the_point_light_programs_divide_as_the_model_covers():
+    from accuracy.point_light import methods as plm
+
+    for light_method in plm.LIGHT_METHODS:
+        if light_method == "kuijk-blake":
+            light_method = "kuijk-blake:16"
+        src = _sources(_point_light_program(light_method, "float32"))
+        for prim, covered in COVERED.items():
+            got = src.get(prim, set())
+            assert got <= covered, (light_method, prim, got - covered)
 
 
 def _exact_unit(v):
