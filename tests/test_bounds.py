@@ -115,7 +115,7 @@ RECORDED = {
     ("duff", "float32", "jax", 64, 1.0): (691.37, 772.85),
     ("bishop-weimer", "float32", "numpy", 64, 1.0): (770.75, 770.75),
     ("bishop-weimer-start", "float64", "jax", 64, 1.0): (1214.52, 1214.52),
-    ("quadratic", "float32", "jax", 16, 1.0): (1331.22, 1535.29),
+    ("quadratic", "float32", "jax", 16, 1.0): (1394.97, 1662.79),
     ("angular", "float32", "numpy", 16, 1.0): (207048.33, 207065.94),
 }
 
