@@ -65,7 +65,11 @@ class Config:
 def normalize(v, xp, ops=None):
     """v / |v|, |v| = sqrt(v . v) in the format. ``ops.shared`` marks the norm as one value
     every component shares (the rounding-error analysis carries its error with its sign,
-    ``accuracy.analysis.affine``; the identity in the array arithmetics)."""
+    ``accuracy.analysis.affine``; the identity in the array arithmetics). The norm has no
+    other use: under jax XLA takes the quotient as v * rsqrt(v . v) and never forms the
+    rounded norm, and the analysis's symbol then stands for the unrounded sqrt(v . v) its
+    ball holds (``analysis.rounding.Model.quotient_slack``); a second use of the norm would
+    see another value."""
     s = xp.sqrt(dot3(v, v))
     if ops is not None:
         s = ops.shared(s)

@@ -72,7 +72,9 @@ class BallOps:
         symbols gave a bound the measured error exceeded (1.71x; the bounds sweep's specular
         block, near pi at a highlight), where the plain balls hold; XLA fuses N(t) into
         several consumers and rewrites L.N / |N| as L.N * rsqrt(|N|^2), so its uses need not
-        see one rounding of it."""
+        see one rounding of it. A square root shared under jax (the input norms of
+        ``shading.normalize``) must have its division as its only use: XLA divides by rsqrt
+        of its argument there and the symbol stands for the unrounded root its ball holds."""
         if numpy_only and self.model.backend == "jax":
             return x
         return affine.symbol(x) if isinstance(x, Ball) and self.model.affine else x
