@@ -77,7 +77,7 @@ def report(table: pd.DataFrame, *, results_dir, figures_dir, paper_dir, quick=Fa
           "for every admissible computed value, one for the exact value), with the per-operation model "
           "(1 + d) + h that covers both numpy's rounding and XLA's fused multiply-adds, under jax every "
           "division with the slack of XLA's rewrites (x / broadcast(y) as x * (1 / y), x / sqrt(z) as "
-          "x * rsqrt(z), the CPU's rsqrt within its measured 1.75 float32 ulps: "
+          "x * rsqrt(z), the CPU's rsqrt, an estimate refined by Newton's iteration, within its declared error: "
           "`accuracy.analysis.rounding.Model.quotient_slack`), and the library "
           "functions at their declared errors (`accuracy/data/libm_errors.json`: measured, where the "
           "implementation is the one measured); beside the radii, the values computed once and used "
