@@ -57,7 +57,10 @@ ASSUMPTIONS = (
     "accuracy.libm's rsqrt records). Modelled (ball.Model.quotient_slack): every division under jax "
     "may carry a reciprocal's rounding, one by a square root rsqrt's declared error, beside its own "
     "rounding; tests/test_analysis_xla.py checks that every division and square root of the compiled "
-    "pipelines takes one of these forms and no other",
+    "pipelines (every method in float32, six in the other formats, every point-light method) takes "
+    "one of these forms and no other. A square root reaches its division through indexing, "
+    "reshapes, broadcasts and a shared symbol only (ball.Ball.root_lo); XLA's own simplifications "
+    "could expose one elsewhere (x / (sqrt(z) + 0)), which no divisor of the code has",
     "subnormals kept or flushed to zero: either moves a value by less than the smallest normal, "
     "which every operation whose result may be that small adds to its radius",
     "library functions (sqrt, acos, atan2, cos, sin; pow for the specular term) within the errors measured for the "
