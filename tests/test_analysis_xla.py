@@ -169,3 +169,28 @@ def test_jax_n_over_k_lies_within_the_jax_model_and_outside_one_rounding(dtype):
         bound = np.asarray(q.r + q.e, np.float64)
         inside = err <= bound
         assert inside.all() == holds, (backend, int((~inside).sum()))
+
+
+def test_the_divisions_by_a_root_reach_the_model_as_roots(monkeypatch):
+    """The divisors XLA takes as rsqrt are square roots' balls when the analysis divides by
+    them (``Ball.root_lo``): the three input normalizations and Phong's L.N / |N| (under jax,
+    Phong's N(t) is not a shared symbol); a lost tag would give them a reciprocal's slack
+    only, less than rsqrt's error (1.75 ulps in float32 against 0.5)."""
+    from accuracy import analysis
+
+    seen = []
+    orig = B.Ball._quotient_slack
+
+    def spy(self, other, o, unit_numerator):
+        seen.append((o.root_lo is not None, o.shape))
+        return orig(self, other, o, unit_numerator)
+
+    monkeypatch.setattr(B.Ball, "_quotient_slack", spy)
+    rng = np.random.default_rng(11)
+    na, nb, light = rng.normal(size=(3, 2, 3))
+    analysis.bound("phong", na, nb, light, 4, dtype="float32", backend="jax")
+    roots = [shape for is_root, shape in seen if is_root]
+    assert len([s for s in roots if s == (2, 1)]) >= 3           # |Na|, |Nb|, |L|: a norm a scanline
+    assert any(s == (2, 5) for s in roots)                       # |N(t)|: a norm a sample
+    # the tangent Nu / where(s > 0, s, 1) is no root (XLA leaves a select alone)
+    assert any(not is_root for is_root, _ in seen)
