@@ -161,7 +161,7 @@ def unit_quotient(q: Ball, v: Ball, norm: Ball, gamma3: float) -> Ball:
         f_rel = xp.where(lo_r > 0, floor / lo_r, xp.inf)
         q_lo = xp.sqrt(xp.maximum(1 - gamma3 - t_rel, 0.0)) * (1 - sq) - f_rel
         q_hi = xp.sqrt(1 + gamma3 + t_rel) * (1 + sq) + f_rel
-        u_d = u + model.quotient_slack[0] * (1 + u)
+        u_d = model.quotient_error()
         t = xp.where(q_lo > 0, xp.maximum((1 + u_d) / q_lo - 1, 1 - (1 - u_d) / q_hi), xp.inf)
         r_dw = _up(d_r[..., None] + (xp.abs(mh) + d_r[..., None]) * t[..., None] + tiny + off)
         d_e, _ = dw(big_e)

@@ -96,6 +96,12 @@ class Model:
         u_fmt = dtypes.resolve(self.dtype).unit_roundoff
         return self.u, max(self.u, 2 * u_fmt * libm.declared_ulps("rsqrt", self.dtype, "jax"))
 
+    def quotient_error(self, root: bool = False) -> float:
+        """A division's relative error: its own rounding and the slack of ``quotient_slack``
+        (a root's divisor: ``root``), (1 + u)(1 + rho) - 1."""
+        rho = self.quotient_slack[1 if root else 0]
+        return self.u + rho * (1 + self.u)
+
     def libm_result_floor(self, function: str) -> float:
         """The absolute floor where the arguments are normal and only the result may be
         subnormal (``libm.declared_abs_floor_result``)."""

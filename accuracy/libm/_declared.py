@@ -70,9 +70,13 @@ class LibFunction:
     backends: tuple = BACKENDS  # the backends whose arithmetic calls it (rsqrt: XLA's rewrite only)
 
     @property
+    def jax_module(self) -> str:
+        """Where jax has the function measured: jax.numpy, or lax where jax.numpy has none (rsqrt)."""
+        return "lax" if self.ufunc == "rsqrt" else "numpy"
+
+    @property
     def jax_call(self) -> str:
-        """The jax function measured: jax.numpy's, or lax's where jax.numpy has none (rsqrt)."""
-        return f"jax.{'numpy' if self.ufunc != 'rsqrt' else 'lax'}.{self.ufunc}"
+        return f"jax.{self.jax_module}.{self.ufunc}"
 
     @property
     def arity(self) -> int:
@@ -378,8 +382,7 @@ def measured_here(function: str, dtype, backend: str) -> bool:
 def in_force(dtype, backend: str) -> str:
     """Which declarations an analysis in ``dtype`` on ``backend`` uses here, in words: for a
     results table's rows (a bound on a machine whose loops nobody measured is looser)."""
-    fns = [f for f in FUNCTIONS if f in ("sqrt", "acos", "atan2", "cos", "sin")
-           or (f == "rsqrt" and backend in FUNCTIONS[f].backends)]
+    fns = [f for f, fn in FUNCTIONS.items() if f != "pow" and backend in fn.backends]
     other = [f for f in fns if not measured_here(f, dtype, backend)]
     if not other:
         return "measured"

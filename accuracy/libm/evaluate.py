@@ -12,12 +12,12 @@ from ._declared import BACKENDS, FUNCTIONS, _CHUNK
 
 
 @functools.lru_cache(maxsize=None)
-def _jitted(ufunc: str):
+def _jitted(module: str, ufunc: str):
+    """jax.jit of ``jax.<module>.<ufunc>`` (``LibFunction.jax_module``)."""
     import jax
-    import jax.numpy as jnp
+    import jax.numpy  # noqa: F401  (jax.numpy, jax.lax as attributes)
 
-    # rsqrt is not in jax.numpy: lax's, the operation XLA's rewrite of x / sqrt(z) emits
-    return jax.jit(getattr(jax.lax, ufunc) if ufunc == "rsqrt" else getattr(jnp, ufunc))
+    return jax.jit(getattr(getattr(jax, module), ufunc))
 
 
 def _padded_size(n: int) -> int:
@@ -46,7 +46,7 @@ def evaluate(function: str, dtype, backend: str, args, layout: str | None = None
         n = args[0].size
         size = _padded_size(n)
         out = np.empty(n, fmt.np_dtype)
-        fn = _jitted(f.ufunc)
+        fn = _jitted(f.jax_module, f.ufunc)
         with precision_scope(fmt):
             for start in range(0, n, size):
                 part = [a[start:start + size] for a in args]

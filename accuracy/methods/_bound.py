@@ -105,17 +105,15 @@ class Consts:
     dtype: str
     backend: str
     fail: float | None = None
-    # a division's slack beyond its one rounding (``analysis.rounding.Model.quotient_slack``):
-    # under jax XLA computes x / y as x * (1 / y) (q = u) and x / sqrt(z) as x * rsqrt(z)
-    # (q_root = max(u, 2 u D_rsqrt)); 0 under numpy
-    q: float = 0.0
-    q_root: float = 0.0
+    # a division's relative error (``analysis.rounding.Model.quotient_error``): u under numpy;
+    # under jax XLA computes x / y as x * (1 / y) and x / sqrt(z) as x * rsqrt(z) (``root``)
+    div: float = 0.0
+    div_root: float = 0.0
 
     def quotient(self, root=False):
         """A division's relative error: its rounding and, under jax, the slack of XLA's
-        rewrite, (1 + u)(1 + q) - 1."""
-        q = self.q_root if root else self.q
-        return self.u + q * (1 + self.u)
+        rewrite (``Model.quotient_error``)."""
+        return self.div_root if root else self.div
 
     def gamma(self, j):
         return j * self.u / (1 - j * self.u)
@@ -138,9 +136,8 @@ def consts(dtype: str, backend: str, probability: float | None = None) -> Consts
     m = ball.model(resolve(dtype), backend)
     fns = ("sqrt", "acos", "atan2", "cos", "sin")
     lib = {f: m.libm(f) for f in fns}
-    q, q_root = m.quotient_slack
     return Consts(m.u, m.tiny, {f: lib[f][0] for f in fns}, {f: lib[f][1] for f in fns}, dtype, backend,
-                  None if probability is None else 1 - probability, q, q_root)
+                  None if probability is None else 1 - probability, m.quotient_error(), m.quotient_error(root=True))
 
 
 # -- the inputs and the setup -------------------------------------------------------
