@@ -168,7 +168,11 @@ def cmd_shade(args):
 def cmd_demo(args):
     from . import demo
 
-    return demo.main(["--k", str(args.k), "--scanlines", str(args.scanlines), "--seed", str(args.seed)])
+    argv = ["--k", str(args.k), "--scanlines", str(args.scanlines), "--seed", str(args.seed)]
+    for opt in ("methods", "dtypes"):
+        if getattr(args, opt):
+            argv += [f"--{opt}", getattr(args, opt)]
+    return demo.main(argv)
 
 
 def build_parser():
@@ -217,6 +221,8 @@ def build_parser():
     pd.add_argument("--k", type=int, default=256)
     pd.add_argument("--scanlines", type=int, default=64)
     pd.add_argument("--seed", type=int, default=0)
+    pd.add_argument("--methods", help="comma-separated (default: every registered method)")
+    pd.add_argument("--dtypes", help="comma-separated (default: all four)")
     pd.set_defaults(func=cmd_demo)
 
     for mod in EXTENSIONS:

@@ -20,12 +20,29 @@ import time
 from . import DTYPES, METHODS, metrics, samples, shade, truth
 
 
+def selection(methods=None, dtypes=None) -> tuple:
+    """(methods, dtypes) the demo runs: the comma-separated names given, each checked against
+    the registry (``ValueError`` naming the argument), or all of them."""
+    out = []
+    for arg, given, known in (("methods", methods, METHODS), ("dtypes", dtypes, DTYPES)):
+        names = list(known) if given is None else [n.strip() for n in given.split(",") if n.strip()]
+        bad = [n for n in names if n not in known]
+        if bad or not names:
+            raise ValueError(f"{arg}: unknown {', '.join(map(repr, bad)) or 'empty selection'}; "
+                             f"valid: {', '.join(known)}")
+        out.append(tuple(names))
+    return tuple(out)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="accuracy demo")
     p.add_argument("--k", type=int, default=256)
     p.add_argument("--scanlines", type=int, default=64)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--methods", help="comma-separated (default: every registered method)")
+    p.add_argument("--dtypes", help="comma-separated (default: all four)")
     args = p.parse_args(argv)
+    methods, dtypes = selection(args.methods, args.dtypes)
     na, nb, light, _ = samples.scanlines(args.scanlines, seed=args.seed)
     print(f"# {args.scanlines} random scanlines (seed {args.seed}), k = {args.k}; truth: mpmath "
           f"at max(4p, 128) bits on the inputs rounded to each format")
@@ -35,8 +52,8 @@ def main(argv=None) -> int:
     print(f"{'method':16s} {'dtype':9s} {'arith':6s} {'err/u':>9s} {'grey':>9s} {'max abs err':>12s} "
           f"{'max ulps':>9s} {'8-bit changed':>13s}")
     t0 = time.perf_counter()
-    for dt in DTYPES:
-        for name in METHODS:
+    for dt in dtypes:
+        for name in methods:
             exact = truth.shade(name, na, nb, light, args.k, dtype=dt)
             for be in ("numpy", "jax"):
                 got = shade(name, na, nb, light, args.k, dtype=dt, backend=be)

@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from accuracy import METHODS
+from accuracy import DTYPES, METHODS, demo
 from accuracy.cli import main
 
 
@@ -124,16 +124,28 @@ def test_demo_headline_is_err_u_and_its_ulps_stay_tied_to_it(capsys):
     # far from zero (|value|, |truth| in [1/16, 1], one sign) one ulp is at least u/8, so a
     # sample's ulps are at most 8 err/u: an ulp count past that would be a zero crossing or a
     # near-zero truth leaking into the table (bfloat16 slerp printed 30,870 at 16.8 u)
-    assert main(["demo", "--k", "16", "--scanlines", "6", "--seed", "3"]) == 0
+    # (five methods: the table's arithmetic is the same for each; every method x format x
+    # arithmetic is shaded elsewhere, tests/test_analysis.py; the demo's default is all of them)
+    picked = ("demoivre", "slerp", "phong", "gouraud", "chebyshev")
+    assert demo.selection() == (tuple(METHODS), tuple(DTYPES))
+    assert main(["demo", "--k", "16", "--scanlines", "6", "--seed", "3", "--methods", ",".join(picked)]) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines() if not line.startswith("#")]
     head, body = rows[0], [r for r in rows[1:] if len(r) == 8]
     assert head[:5] == ["method", "dtype", "arith", "err/u", "grey"]
-    assert len(body) == len(METHODS) * 4 * 2
+    assert len(body) == len(picked) * 4 * 2 and {r[0] for r in body} == set(picked)
     for method, dtype, arith, err_u, grey, max_abs, ulps, *_ in ([*r[:7]] for r in body):
         if ulps != "-":
             # err/u is printed to one decimal: the true value is within 0.05 of it
             assert float(ulps) <= 8 * (float(err_u) + 0.05), (method, dtype, arith)
         assert float(grey) == pytest.approx(255 * float(max_abs), rel=1e-2)
+
+
+def test_demo_refuses_an_unknown_method_or_format(capsys):
+    assert main(["demo", "--methods", "demoivre,frobnicate"]) != 0
+    assert "methods: unknown 'frobnicate'" in capsys.readouterr().err
+    assert main(["demo", "--dtypes", "float8"]) != 0
+    assert "dtypes: unknown 'float8'" in capsys.readouterr().err
+    assert demo.selection("phong", "float16") == (("phong",), ("float16",))
 
 
 def test_shade_bound_prints_a_bound_above_the_error(capsys):

@@ -4,6 +4,8 @@ method and its growth exponent (a change that makes a method less accurate fails
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -59,23 +61,45 @@ def test_remedies_remove_what_they_claim(backend):
     assert err["compensated-step"] > err["compensated"] * 10    # the rounded Z itself is most of it
 
 
+# the suite's drift sweep: the quick grid without its largest k (4096, three quarters of
+# its recurrence steps and of its time); the quick grid itself runs under slow
+# (test_the_whole_quick_grid_holds_its_laws) and in `accuracy sweep drift --quick`
+SUITE_KS = [16, 64, 256, 1024]
+_GRID = drift.grid
+
+
+def _suite_grid(quick=False):
+    g = _GRID(quick=True)
+    trim = lambda b: dataclasses.replace(b, axes=dict(b.axes, ks=[[k for k in ks if k in SUITE_KS]  # noqa: E731
+                                                                  for ks in b.axes["ks"]]))
+    return dataclasses.replace(g, blocks=tuple(trim(b) for b in g.blocks))
+
+
+def _sweep(out, grid=None):
+    """The quick drift sweep of every registered method (the remedies are not declared), in
+    this process (inside an xdist worker, spawned workers would only re-import); on
+    ``grid`` (a drift.grid stand-in) where given."""
+    select = {"variant": set(METHODS)}
+    if grid is None:
+        return run("drift", out, quick=True, workers=0, progress=False, select=select)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(drift, "grid", grid)
+        return run("drift", out, quick=True, workers=0, progress=False, select=select)
+
+
 @pytest.fixture(scope="module")
 def drift_quick(tmp_path_factory):
-    """The quick drift sweep of every registered method (the remedies are not declared), in
-    this process (inside an xdist worker, spawned workers would only re-import)."""
-    out = tmp_path_factory.mktemp("drift")
-    return run("drift", out, quick=True, workers=0, progress=False, select={"variant": set(METHODS)})
+    return _sweep(tmp_path_factory.mktemp("drift"), _suite_grid)
 
 
-def test_quick_sweep_holds_every_declared_bound(drift_quick):
-    bnd = drift.bound_check(drift_quick)
+def _holds_every_declared_bound(t):
+    bnd = drift.bound_check(t)
     assert set(bnd.method) == set(METHODS)
     bad = bnd[bnd.worst_ratio > 1.0]
     assert bad.empty, "measured error over the declared bound:\n" + bad.to_string()
 
 
-def test_quick_sweep_growth_exponents_match_declarations(drift_quick):
-    t = drift_quick
+def _growth_exponents_match_declarations(t):
     rows, fittable = [], set()
     for m, meth in METHODS.items():
         if not getattr(meth.bound, "power_law", True):
@@ -93,6 +117,23 @@ def test_quick_sweep_growth_exponents_match_declarations(drift_quick):
                 if dt == "float32":       # the typical law (a random walk's 1/2 where the worst case is 1)
                     assert r.ci_hi >= typ - LOOSE, f"{m} {dt} {r.arithmetic}: k^{r.exponent:.2f}, typically k^{typ}"
     assert fittable and {r.variant for r in rows} == fittable
+
+
+def test_quick_sweep_holds_every_declared_bound(drift_quick):
+    assert set(drift_quick.k) == set(SUITE_KS)
+    _holds_every_declared_bound(drift_quick)
+
+
+def test_quick_sweep_growth_exponents_match_declarations(drift_quick):
+    _growth_exponents_match_declarations(drift_quick)
+
+
+@pytest.mark.slow
+def test_the_whole_quick_grid_holds_its_laws(tmp_path):
+    t = _sweep(tmp_path)
+    assert 4096 in set(t.k)
+    _holds_every_declared_bound(t)
+    _growth_exponents_match_declarations(t)
 
 
 def test_quick_sweep_rows_carry_provenance(drift_quick):
