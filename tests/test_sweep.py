@@ -286,7 +286,8 @@ ON_ONE_WORKER = pytest.mark.xdist_group("quick_cli_run")
 
 @pytest.fixture(scope="module")
 def quick_cli_run(tmp_path_factory):
-    """``accuracy sweep drift --quick --out OUT`` (two chunks, with the report), run from an
+    """``accuracy sweep drift --quick --out OUT`` (two chunks, with the report; methods whose chunks
+    do not attribute the derived bound, as SELECT), run from an
     unrelated working directory; the repository's results/, figures/, paper/ snapshotted
     around it."""
     base = tmp_path_factory.mktemp("where")
@@ -295,7 +296,7 @@ def quick_cli_run(tmp_path_factory):
     committed = [REPO / d for d in ("results", "figures", "paper")]
     before = _snapshot(*committed)
     res = subprocess.run([sys.executable, "-m", "accuracy.cli", "sweep", "drift", "--quick", "--out", str(out),
-                          "--workers", "0", "--no-progress", "--select", "variant=demoivre,gouraud",
+                          "--workers", "0", "--no-progress", "--select", "variant=demoivre-prefix,gouraud",
                           "--select", "dtype=float32"], cwd=cwd, capture_output=True, text=True, timeout=300)
     return {"res": res, "cwd": cwd, "out": out, "before": before, "after": _snapshot(*committed)}
 
@@ -318,21 +319,21 @@ def test_quick_sweep_writes_only_under_its_out(quick_cli_run):
 
 @ON_ONE_WORKER
 def test_selected_run_says_it_covers_part_of_the_grid(quick_cli_run):
-    out, sel = quick_cli_run["out"], "dtype=float32;variant=demoivre,gouraud"
+    out, sel = quick_cli_run["out"], "dtype=float32;variant=demoivre-prefix,gouraud"
     for p in [out / "paper" / "drift.md", *(out / "figures").glob("*.png")]:
         assert _report.written_stamp(p) == {"grid": "quick", "select": sel}, p
     text = (out / "paper" / "drift.md").read_text()
     assert text.startswith(f"<!-- accuracy-report: study=drift grid=quick select={sel} -->")
-    assert "Part of the quick grid only (`--select dtype=float32 --select variant=demoivre,gouraud`)" in text
-    assert "`accuracy sweep drift --quick --select dtype=float32 --select variant=demoivre,gouraud`" in text
+    assert "Part of the quick grid only (`--select dtype=float32 --select variant=demoivre-prefix,gouraud`)" in text
+    assert "`accuracy sweep drift --quick --select dtype=float32 --select variant=demoivre-prefix,gouraud`" in text
     # the summary tables are named apart and their provenance says which part
     assert not list((out / "results").glob("drift_*_quick.parquet"))
     for p in (out / "results").glob("drift_*_quick_selected.parquet"):
         prov = provenance.read_provenance(p)
-        assert prov["select"] == {"dtype": ["float32"], "variant": ["demoivre", "gouraud"]}, p
+        assert prov["select"] == {"dtype": ["float32"], "variant": ["demoivre-prefix", "gouraud"]}, p
         assert prov["grid"] == "quick" and prov["code_hash"] == provenance.code_hash(drift)
     meta = store.read_metadata(store.results_path(out, "drift", quick=True))
-    assert meta["sweep"]["select"] == {"dtype": ["float32"], "variant": ["demoivre", "gouraud"]}
+    assert meta["sweep"]["select"] == {"dtype": ["float32"], "variant": ["demoivre-prefix", "gouraud"]}
 
 
 def test_select_with_refresh_committed_is_refused(tmp_path, monkeypatch, capsys):
