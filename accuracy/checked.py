@@ -92,20 +92,21 @@ def prologue(dtype: str, normalize: bool):
     results, gave other values in 32 of the 56 float32 and float64 cases tried (14
     methods, two shapes: XLA contracts other multiply-adds), the same in bfloat16 and
     float16; and it compiled no faster (0.2-0.6 s a shape either way). Measured again on
-    2026-12-25: the differences are the multiply-adds of the geometry (at 4096 scanlines in
+    2026-12-25 (prologue and pipeline merged, the same 56 cases on other random inputs: 31
+    differed): the differences are the multiply-adds of the geometry (at 4096 scanlines in
     float32, 7,160 of Nt's 12,288 components and 1,956 of the 4096 sin(theta) differ; c and
-    theta do not), so only the methods that use the angle differ (31 of 56 cases).
+    theta do not), so only the methods that use the angle differ.
 
     What the three programs cost, and what did not help (2026-12-25, the benchmark's
     conditions: a 16 MB output written just before, ``accuracy bench --only door``): a
     program that computes almost nothing costs 0.3-0.5 ms there (one ``scale_bits`` of
-    (3 S, 3), with its concatenation: 0.41 ms at S = 4096), and reading the values back for
-    the non-finite check 0.7 ms at 4096 x 1025 float32, in XLA's reduction (two threads) as
-    on the host (C, one thread or two; 0.24 ms when the values are still in cache: the pass
-    waits on memory).
-    The same checks on the host (a C pass over the inputs' bits and one over the values,
-    called through ctypes) made ``shade`` no faster than these programs, beyond the
-    machine's noise, in two runs each. The values' checks inside the values' program
+    (3 S, 3), with its concatenation: 0.41 ms at S = 4096), and the non-finite pass over
+    the values costs 0.7 ms at 4096 x 1025 float32, whether in XLA's reduction (two
+    threads) or on the host (C, one thread or two; 0.24 ms when the values are still in
+    cache: the pass waits on memory). The same checks on the host (a C pass over the
+    inputs' bits and one over the values, called through ctypes; the experiment was not
+    kept) made ``shade`` no faster than these programs, beyond the machine's noise, in two
+    runs each. The values' checks inside the values' program
     (``epilogue``'s sums beside ``shading.compute``) gave the pipeline's values in the 56
     cases above, but not with a k per scanline, a fallback and the specular term (Gouraud
     with a Phong fallback: 105 values an ulp apart): they are not bitwise by construction.

@@ -4,7 +4,7 @@
     accuracy shade --method demoivre --na 0,0,1 --nb 1,0,0 --light 0,0.6,0.8 --k 8
                    [--dtype float32] [--backend jax] [--setup acos] [--truth] [--json]
                    [--view X,Y,Z [--shininess S]]  (Blinn specular; S defaults to 32)
-    accuracy demo                             every method's error against truth
+    accuracy demo [--methods M,..]            every method's error against truth
 
 Further subcommands (reproduce, sweep, bench) live in their own modules, listed in
 ``EXTENSIONS``; each provides ``register(subparsers)``.
@@ -170,7 +170,7 @@ def cmd_demo(args):
 
     argv = ["--k", str(args.k), "--scanlines", str(args.scanlines), "--seed", str(args.seed)]
     for opt in ("methods", "dtypes"):
-        if getattr(args, opt):
+        if getattr(args, opt) is not None:       # an empty one too: demo refuses it
             argv += [f"--{opt}", getattr(args, opt)]
     return demo.main(argv)
 

@@ -1,12 +1,12 @@
 """A short demonstration: every method's rounding error against mpmath truth.
 
 For seeded random scanlines (theta uniform in (0.001, pi - 0.001), light uniform on the
-sphere), each method x format x arithmetic is shaded and compared with
-``accuracy.truth``; the table gives the max absolute error in units of the format's unit
-roundoff u (the headline) and in 8-bit grey levels, the max absolute error itself, the
-max ulps over the samples ``metrics.far_from_zero`` only (value and truth of one sign,
-both >= ``metrics.ULPS_FLOOR`` in magnitude: near zero an ulp count measures the
-smallness, not the error) and the share of 8-bit display
+sphere), each method x format x arithmetic (``--methods``, ``--dtypes``: a selection of
+them) is shaded and compared with ``accuracy.truth``; the table gives the max absolute
+error in units of the format's unit roundoff u (the headline) and in 8-bit grey levels,
+the max absolute error itself, the max ulps over the samples ``metrics.far_from_zero``
+only (value and truth of one sign, both >= ``metrics.ULPS_FLOOR`` in magnitude: near
+zero an ulp count measures the smallness, not the error) and the share of 8-bit display
 values that change.
 """
 
@@ -21,16 +21,18 @@ from . import DTYPES, METHODS, metrics, samples, shade, truth
 
 
 def selection(methods=None, dtypes=None) -> tuple:
-    """(methods, dtypes) the demo runs: the comma-separated names given, each checked against
-    the registry (``ValueError`` naming the argument), or all of them."""
+    """(methods, dtypes) the demo runs: the comma-separated names given (each once, in the
+    order given), each checked against the registry (``ValueError`` naming the argument),
+    or all of them."""
     out = []
     for arg, given, known in (("methods", methods, METHODS), ("dtypes", dtypes, DTYPES)):
         names = list(known) if given is None else [n.strip() for n in given.split(",") if n.strip()]
         bad = [n for n in names if n not in known]
-        if bad or not names:
-            raise ValueError(f"{arg}: unknown {', '.join(map(repr, bad)) or 'empty selection'}; "
-                             f"valid: {', '.join(known)}")
-        out.append(tuple(names))
+        if not names:
+            raise ValueError(f"{arg}: empty selection; valid: {', '.join(known)}")
+        if bad:
+            raise ValueError(f"{arg}: unknown {', '.join(map(repr, bad))}; valid: {', '.join(known)}")
+        out.append(tuple(dict.fromkeys(names)))
     return tuple(out)
 
 

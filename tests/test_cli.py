@@ -145,7 +145,9 @@ def test_demo_refuses_an_unknown_method_or_format(capsys):
     assert "methods: unknown 'frobnicate'" in capsys.readouterr().err
     assert main(["demo", "--dtypes", "float8"]) != 0
     assert "dtypes: unknown 'float8'" in capsys.readouterr().err
-    assert demo.selection("phong", "float16") == (("phong",), ("float16",))
+    assert main(["demo", "--methods", ""]) != 0          # an empty selection is refused, not dropped
+    assert "methods: empty selection" in capsys.readouterr().err
+    assert demo.selection("phong, gouraud,phong", "float16") == (("phong", "gouraud"), ("float16",))
 
 
 def test_shade_bound_prints_a_bound_above_the_error(capsys):

@@ -68,7 +68,9 @@ SUITE_KS = [16, 64, 256, 1024]
 _GRID = drift.grid
 
 
-def _suite_grid(quick=False):
+def _suite_grid(quick=True):
+    """``drift.grid``'s stand-in (the runner asks for the quick grid): the quick grid, trimmed."""
+    assert quick
     g = _GRID(quick=True)
     trim = lambda b: dataclasses.replace(b, axes=dict(b.axes, ks=[[k for k in ks if k in SUITE_KS]  # noqa: E731
                                                                   for ks in b.axes["ks"]]))
@@ -100,6 +102,9 @@ def _holds_every_declared_bound(t):
 
 
 def _growth_exponents_match_declarations(t):
+    # every format and arithmetic of the sweep is in the fits: a pair missing from the
+    # table would otherwise shrink the set of fits unnoticed
+    assert set(t.dtype) == {"float16", "float32"} and set(t.arithmetic) == {"numpy", "jax"}
     rows, fittable = [], set()
     for m, meth in METHODS.items():
         if not getattr(meth.bound, "power_law", True):
@@ -110,7 +115,9 @@ def _growth_exponents_match_declarations(t):
             if sub.k.nunique() < 3:
                 continue            # too few k to fit below the declared k_max
             fittable.add(m)
-            for _, r in drift.exponents(sub).iterrows():
+            fits = drift.exponents(sub)
+            assert set(fits.arithmetic) == {"numpy", "jax"}, (m, dt)
+            for _, r in fits.iterrows():
                 rows.append(r)
                 g, typ = meth.bound.growth, meth.bound.typical
                 assert r.ci_lo <= g + SLACK, f"{m} {dt} {r.arithmetic}: grows like k^{r.exponent:.2f}, bound k^{g}"
