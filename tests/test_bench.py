@@ -128,8 +128,17 @@ def test_bench_quick_json_writes_well_formed_records(tmp_path, capsys):
         (m, S, k) for m in ("demoivre", "phong", "chebyshev") for S, k in bench.QUICK["door_sizes"]}
     for r in door["records"]:
         assert r["ratio"] == pytest.approx(r["seconds_shade"] / r["seconds_pipeline"]) and r["runs"] == 3
+        # the door's parts alone, in the same rounds: each a positive time
+        assert all(r[f"seconds_{p}"] > 0 for p in ("configure", "prologue", "epilogue")), r
     text = md.read_text()
     assert "## Floors" in text and "demoivre" in text and "## The front door" in text
+    assert "| configure ms | prologue ms | epilogue ms | rest ms |" in text
+    # a results file from before the parts renders without them
+    from accuracy.bench import door as door_mod
+
+    legacy = {**door, "records": [{k: v for k, v in r.items() if not k.startswith("seconds_") or k in (
+        "seconds_shade", "seconds_pipeline", "seconds_shade_min", "seconds_pipeline_min")} for r in door["records"]]}
+    assert "configure ms" not in "\n".join(door_mod.section(legacy))
     # the tables regenerate from the JSON alone
     assert cli.main(["bench", "--report", str(path)]) == 0
     assert "## Methods" in capsys.readouterr().out

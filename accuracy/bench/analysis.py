@@ -42,7 +42,7 @@ def time_analysis(cfg, methods_, log, env=None) -> dict:
             pipes = [shading.pipeline(m, *s, k, dtype=dtype, backend=backend) for s in sets]
             hot = back_to_back(rotating(pipes[0][0], [q[1] for q in pipes]), max(cfg.analysis_repeats, 10))
             for engine in cfg.analysis_engines:
-                p, a = against_pipeline(
+                p, a, _ = against_pipeline(
                     m, sets, k, dtype, backend, "analysis",
                     lambda *a, engine=engine: analysis.bound(*a, dtype=dtype, backend=backend, engine=engine),
                     cfg.analysis_repeats)

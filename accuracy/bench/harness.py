@@ -211,10 +211,12 @@ def section_result(env: dict, cfg, sizes, repeats: int, dtype: str, backend: str
             "records": recs}
 
 
-def against_pipeline(method, sets, k, dtype: str, backend: str, name: str, other, rounds: int) -> tuple:
+def against_pipeline(method, sets, k, dtype: str, backend: str, name: str, other, rounds: int,
+                     parts=None) -> tuple:
     """``other(method, na, nb, light, k)`` against the compiled pipeline of the same call
     (``shading.pipeline``), in the same interleaved rounds on the rotating input ``sets``;
-    the usability warning ignored on the warm-up calls. Returns (pipeline, other) stats."""
+    the usability warning ignored on the warm-up calls. ``parts`` ({name: once}, callables
+    that run once and block) join the same rounds. Returns (pipeline, other, {part: stats})."""
     import warnings
 
     from .. import shading
@@ -226,5 +228,7 @@ def against_pipeline(method, sets, k, dtype: str, backend: str, name: str, other
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UnusableWarning)     # once, on the warm-up call
         bench.add(name, rotating(lambda *a: other(method, *a, k), sets, block_on=False))
+    for part, once in (parts or {}).items():
+        bench.add(part, once)
     got = bench.run(rounds)
-    return got["pipeline"], got[name]
+    return got["pipeline"], got[name], {part: got[part] for part in parts or {}}
