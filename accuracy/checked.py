@@ -168,17 +168,30 @@ def refuse_non_finite(bad, method, backend, batch, fmt):
                      f"nb={batch.nb[i]}, light={batch.light[i]}")
 
 
+def run_prologue(cfg, batch, fmt: Format, prefilter):
+    """``prologue`` on a prepared batch (``shading._configure``'s): (na, nb, light, view, k,
+    issues), device arrays that may still be computing."""
+    k = batch.k if cfg.per_scanline_k else np.int64(batch.k)
+    with backends.precision_scope(fmt):
+        return prologue(cfg.dtype, cfg.normalize)(batch.na, batch.nb, batch.light, batch.view, k, *prefilter)
+
+
+def run_epilogue(cfg, fmt: Format, out, flags, issue, k):
+    """``epilogue`` on the pipeline's (channels, flags) and the prologue's issues and k:
+    (values zeroed past each k or None, issues, row sums), device arrays."""
+    with backends.precision_scope(fmt):
+        return epilogue(cfg.steps, cfg.per_scanline_k, fmt.bits)(out, flags, issue, k)
+
+
 def run(cfg, batch, eps, shininess, fmt, method, prefilter):
     """The values (C, S, steps+1), checked, and the usability suspects (scanline indices);
     None where an input needs the host's checks (``inputs.prepare``) or scaling."""
     from .shading import _jitted
 
-    k = batch.k if cfg.per_scanline_k else np.int64(batch.k)
+    na, nb, light, view, k, issue = run_prologue(cfg, batch, fmt, prefilter)
     with backends.precision_scope(fmt):
-        na, nb, light, view, k, issue = prologue(cfg.dtype, cfg.normalize)(
-            batch.na, batch.nb, batch.light, batch.view, k, *prefilter)
         out, flags = _jitted(cfg)(na, nb, light, view, k, eps, shininess)
-        masked, issue, sums = epilogue(cfg.steps, cfg.per_scanline_k, fmt.bits)(out, flags, issue, k)
+    masked, issue, sums = run_epilogue(cfg, fmt, out, flags, issue, k)
     issue = np.asarray(issue)
     out = np.asarray(out if masked is None else masked)
     if issue.any():

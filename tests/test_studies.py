@@ -81,12 +81,10 @@ def _sweep(out, grid=None):
     """The quick drift sweep of every registered method (the remedies are not declared), in
     this process (inside an xdist worker, spawned workers would only re-import); on
     ``grid`` (a drift.grid stand-in) where given."""
-    select = {"variant": set(METHODS)}
-    if grid is None:
-        return run("drift", out, quick=True, workers=0, progress=False, select=select)
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(drift, "grid", grid)
-        return run("drift", out, quick=True, workers=0, progress=False, select=select)
+        if grid is not None:
+            mp.setattr(drift, "grid", grid)
+        return run("drift", out, quick=True, workers=0, progress=False, select={"variant": set(METHODS)})
 
 
 @pytest.fixture(scope="module")

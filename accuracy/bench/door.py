@@ -59,8 +59,6 @@ def door_parts(method, sets, k, dtype: str, backend: str) -> dict:
     compiled checks are jax's); {} for another backend."""
     if backend != "jax":
         return {}
-    import numpy as np
-
     from .. import backends, checked, shading, usability
     from .harness import block, rotating
 
@@ -68,28 +66,20 @@ def door_parts(method, sets, k, dtype: str, backend: str) -> dict:
               shininess=None, normalize=True)
     conf = [shading._configure(method, *s, k, **kw, check_values=False) for s in sets]
     cfg, _, eps, shininess, fmt = conf[0]
-    pre_fn = checked.prologue(cfg.dtype, cfg.normalize)
-    epi_fn = checked.epilogue(cfg.steps, cfg.per_scanline_k, fmt.bits)
     lohi = usability.prefilter(cfg.method, fmt, backend, cfg.setup, eps, cfg.steps)
 
-    def prologue(batch):
-        with backends.precision_scope(fmt):
-            return pre_fn(batch.na, batch.nb, batch.light, batch.view, np.int64(batch.k), *lohi)
-
-    def epilogue_args(batch):
-        na, nb, light, view, kk, issue = prologue(batch)
+    def epilogue_args(batch):        # the pipeline's results on the prologue's, as checked.run has them
+        na, nb, light, view, kk, issue = checked.run_prologue(cfg, batch, fmt, lohi)
         with backends.precision_scope(fmt):
             out, flags = shading._jitted(cfg)(na, nb, light, view, kk, eps, shininess)
         return out, flags, issue, kk
 
-    def epilogue(*a):
-        with backends.precision_scope(fmt):
-            return epi_fn(*a)
-
     return {"configure": rotating(lambda *a: shading._configure(method, *a, k, **kw, check_values=False),
                                   sets, block_on=False),
-            "prologue": rotating(lambda b: block(prologue(b)), [(c[1],) for c in conf], block_on=False),
-            "epilogue": rotating(epilogue, [epilogue_args(c[1]) for c in conf])}
+            "prologue": rotating(lambda b: block(checked.run_prologue(cfg, b, fmt, lohi)),
+                                 [(c[1],) for c in conf], block_on=False),
+            "epilogue": rotating(lambda *a: checked.run_epilogue(cfg, fmt, *a),
+                                 [epilogue_args(c[1]) for c in conf])}
 
 
 def door_rows(door: dict) -> list:
@@ -126,7 +116,8 @@ def section(door: dict) -> list:
               "parts, is the dispatches and the host's reading of the results (below zero where the "
               "pipeline's own spread from round to round is larger than the door: the slowest pipelines).", ""]
     cols = ["method", "scanlines x samples", "shade ms", "pipeline ms", "ratio", "min/min"]
-    cols += [f"{p} ms" for p in PARTS] + ["rest ms"] if has_parts else []
+    if has_parts:
+        cols += [f"{p} ms" for p in PARTS] + ["rest ms"]
     L += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in door["records"]:
         row = [r["method"], f"{r['scanlines']} x {r['k'] + 1}", f"{r['seconds_shade'] * 1e3:.3f}",
